@@ -1,0 +1,8 @@
+//! File formats for vsi: eye files, images, depth maps and PSF arrays.
+//!
+//! Every reader names the file, the field and the value it refuses; every writer writes to a
+//! temporary file and renames it, so a failure never leaves a half-written output.
+
+pub mod atomic;
+
+pub use atomic::{write_atomic, write_bytes_atomic, WriteError};

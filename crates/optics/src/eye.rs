@@ -1,0 +1,25 @@
+//! An eye: a measured wavefront with the facts that identify it.
+
+use crate::wavefront::Wavefront;
+
+/// Which eye a measurement is of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Side {
+    /// Right eye (oculus dexter).
+    OD,
+    /// Left eye (oculus sinister).
+    OS,
+}
+
+/// One eye's optics as vsi uses them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Eye {
+    /// Short name (a preset's name, or the file's `name` field).
+    pub name: String,
+    /// Where the numbers come from (a citation, an instrument, a file).
+    pub source: Option<String>,
+    /// Right or left eye, when known.
+    pub side: Option<Side>,
+    /// The wave aberration over the measured pupil.
+    pub wavefront: Wavefront,
+}

@@ -1,0 +1,13 @@
+//! Eye optics for vsi: Zernike wavefronts, eyes, point spread functions.
+//!
+//! This crate has no image dependencies; it speaks in physical units (mm, um, nm, diopters,
+//! arcmin) and leaves pixels and files to `vsi-render` and `vsi-io`.
+
+pub mod eye;
+pub mod psf;
+pub mod wavefront;
+pub mod zernike;
+
+pub use eye::{Eye, Side};
+pub use psf::Psf;
+pub use wavefront::Wavefront;

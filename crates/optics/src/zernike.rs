@@ -1,0 +1,648 @@
+//! Zernike polynomials in the ANSI Z80.28 / ISO 24157 convention.
+//!
+//! Conventions (see `shared/OPTICS.md` section 1):
+//! - Single index `j = (n(n+2)+m)/2`, `j = 0` is piston.
+//! - `Z_n^m = N R_n^|m|(rho) cos(m theta)` for `m >= 0` and `N R_n^|m|(rho) sin(|m| theta)`
+//!   for `m < 0`, with `N = sqrt(2(n+1)/(1+delta_m0))`, so every term has unit RMS on the
+//!   unit disk and `RMS(W) = sqrt(sum_{j>=1} c_j^2)`.
+//! - Axes: `+x` to the examiner's right, `+y` up, `theta` counter-clockwise from `+x`.
+//!
+//! Radial polynomials are evaluated with the three-term recurrence
+//! `R_n^m = rho (R_{n-1}^{|m-1|} + R_{n-1}^{m+1}) - R_{n-2}^m` (seeded by `R_m^m = rho^m`),
+//! which never forms a factorial and stays accurate to high order. The Cartesian gradient
+//! uses `R_n^m / rho`, which obeys the same recurrence divided by `rho` and is finite at the
+//! pupil centre, so the gradient has no singularity there.
+
+use std::fmt;
+
+/// Highest radial order the evaluators accept. The recurrence is stable well beyond this;
+/// the bound only keeps tables small and catches nonsense indices early.
+pub const MAX_RADIAL_ORDER: u32 = 30;
+
+/// A Zernike mode given by its radial order `n` and azimuthal frequency `m`
+/// (`|m| <= n`, `n - |m|` even).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Mode {
+    /// Radial order.
+    pub n: u32,
+    /// Signed azimuthal frequency: positive for cosine terms, negative for sine terms.
+    pub m: i32,
+}
+
+/// An index that does not name a Zernike mode.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum IndexError {
+    /// `(n, m)` with `|m| > n` or `n - |m|` odd.
+    #[error("({n}, {m}) is not a Zernike mode: need |m| <= n and n - |m| even")]
+    InvalidMode { n: u32, m: i32 },
+    /// A single index of an ordering that starts at 1 was given as 0.
+    #[error("{ordering} indices start at 1, got 0")]
+    ZeroIndex { ordering: Ordering },
+    /// The mode's radial order is above [`MAX_RADIAL_ORDER`].
+    #[error("radial order {n} is above the supported maximum {MAX_RADIAL_ORDER}")]
+    OrderTooHigh { n: u32 },
+}
+
+/// Single-index orderings of the Zernike modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Ordering {
+    /// ANSI Z80.28 / OSA: `j = (n(n+2)+m)/2`, starting at 0 (piston).
+    Ansi,
+    /// Noll (1976): starts at 1; within order `n` by increasing `|m|`, even index = cosine
+    /// term (`m > 0`), odd index = sine term (`m < 0`).
+    Noll,
+    /// Fringe (University of Arizona): starts at 1,
+    /// `j = (1 + (n+|m|)/2)^2 - 2|m| + [m < 0]`. Only the index order is meant here: Fringe
+    /// coefficients are usually peak-normalised, which is a different polynomial scaling.
+    Fringe,
+}
+
+impl fmt::Display for Ordering {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Ordering::Ansi => "ANSI",
+            Ordering::Noll => "Noll",
+            Ordering::Fringe => "Fringe",
+        })
+    }
+}
+
+impl Mode {
+    /// The mode `(n, m)`, checked.
+    pub fn new(n: u32, m: i32) -> Result<Mode, IndexError> {
+        let am = m.unsigned_abs();
+        if am > n || (n - am) % 2 != 0 {
+            return Err(IndexError::InvalidMode { n, m });
+        }
+        if n > MAX_RADIAL_ORDER {
+            return Err(IndexError::OrderTooHigh { n });
+        }
+        Ok(Mode { n, m })
+    }
+
+    /// The mode of ANSI index `j`.
+    pub fn from_ansi(j: usize) -> Result<Mode, IndexError> {
+        // n is the largest order whose first index n(n+1)/2 is <= j; integer search avoids
+        // the rounding of the closed form for large j.
+        let mut n: usize = 0;
+        while (n + 1) * (n + 2) / 2 <= j {
+            n += 1;
+        }
+        let m = 2 * j as i64 - (n * (n + 2)) as i64;
+        Mode::new(n as u32, m as i32)
+    }
+
+    /// ANSI index `j = (n(n+2)+m)/2`.
+    pub fn ansi(self) -> usize {
+        let n = self.n as i64;
+        ((n * (n + 2) + self.m as i64) / 2) as usize
+    }
+
+    /// The mode of Noll index `j` (1-based).
+    pub fn from_noll(j: usize) -> Result<Mode, IndexError> {
+        if j == 0 {
+            return Err(IndexError::ZeroIndex {
+                ordering: Ordering::Noll,
+            });
+        }
+        let mut n: u32 = 0;
+        while ((n + 1) * (n + 2) / 2) < j as u32 {
+            n += 1;
+        }
+        Self::modes_of_order(n)
+            .find(|mode| mode.noll() == j)
+            .ok_or(IndexError::OrderTooHigh { n })
+            .and_then(|mode| Mode::new(mode.n, mode.m))
+    }
+
+    /// Noll index (1-based).
+    pub fn noll(self) -> usize {
+        let n = self.n as usize;
+        let am = self.m.unsigned_abs() as usize;
+        let first = n * (n + 1) / 2 + 1;
+        if am == 0 {
+            return first;
+        }
+        // |m| owns the two slots first+|m|-1 and first+|m|; the even one is the cosine term.
+        let lo = first + am - 1;
+        let want_even = self.m > 0;
+        if (lo % 2 == 0) == want_even {
+            lo
+        } else {
+            lo + 1
+        }
+    }
+
+    /// The mode of Fringe index `j` (1-based).
+    pub fn from_fringe(j: usize) -> Result<Mode, IndexError> {
+        if j == 0 {
+            return Err(IndexError::ZeroIndex {
+                ordering: Ordering::Fringe,
+            });
+        }
+        // (n + |m|)/2 = s where s^2 < j <= (s+1)^2.
+        let mut s: usize = 0;
+        while (s + 1) * (s + 1) < j {
+            s += 1;
+        }
+        for am in 0..=s {
+            let n = 2 * s - am;
+            for m in [am as i32, -(am as i32)] {
+                if am == 0 && m < 0 {
+                    continue;
+                }
+                let mode = Mode { n: n as u32, m };
+                if mode.fringe() == j {
+                    return Mode::new(mode.n, mode.m);
+                }
+            }
+        }
+        unreachable!("every positive integer is a Fringe index")
+    }
+
+    /// Fringe index (1-based).
+    pub fn fringe(self) -> usize {
+        let am = self.m.unsigned_abs() as usize;
+        let s = (self.n as usize + am) / 2;
+        (1 + s) * (1 + s) - 2 * am + usize::from(self.m < 0)
+    }
+
+    /// The mode of index `j` in `ordering`.
+    pub fn from_index(j: usize, ordering: Ordering) -> Result<Mode, IndexError> {
+        match ordering {
+            Ordering::Ansi => Mode::from_ansi(j),
+            Ordering::Noll => Mode::from_noll(j),
+            Ordering::Fringe => Mode::from_fringe(j),
+        }
+    }
+
+    /// All modes of radial order `n`, by increasing `m`.
+    pub fn modes_of_order(n: u32) -> impl Iterator<Item = Mode> {
+        (0..=n).map(move |k| Mode {
+            n,
+            m: 2 * k as i32 - n as i32,
+        })
+    }
+
+    /// The RMS normalisation `N = sqrt(2(n+1)/(1+delta_m0))`.
+    pub fn normalization(self) -> f64 {
+        let n = self.n as f64;
+        if self.m == 0 {
+            (n + 1.0).sqrt()
+        } else {
+            (2.0 * (n + 1.0)).sqrt()
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Z({}, {})", self.n, self.m)
+    }
+}
+
+/// Number of ANSI terms `j = 0 .. count` that complete radial order `n`: `(n+1)(n+2)/2`.
+pub fn term_count(max_order: u32) -> usize {
+    let n = max_order as usize;
+    (n + 1) * (n + 2) / 2
+}
+
+/// Radial order needed to hold ANSI terms `0 .. count` (the order of the last term).
+pub fn order_for_terms(count: usize) -> u32 {
+    if count == 0 {
+        0
+    } else {
+        Mode::from_ansi(count - 1).map(|m| m.n).unwrap_or(MAX_RADIAL_ORDER)
+    }
+}
+
+/// Evaluates all Zernike terms `j = 0 .. count` and their gradients at a point of the unit
+/// disk, reusing its tables between calls (plan once, evaluate many times).
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    count: usize,
+    max_order: usize,
+    modes: Vec<Mode>,
+    norms: Vec<f64>,
+    // Tables indexed [n * stride + m] for 0 <= m <= n.
+    radial: Vec<f64>,
+    radial_d: Vec<f64>,
+    radial_over_rho: Vec<f64>,
+    // cos(k theta), sin(k theta) for k = 0 ..= max_order.
+    cos_k: Vec<f64>,
+    sin_k: Vec<f64>,
+}
+
+impl Evaluator {
+    /// An evaluator for ANSI terms `j = 0 .. count`.
+    pub fn new(count: usize) -> Result<Evaluator, IndexError> {
+        let modes = (0..count)
+            .map(Mode::from_ansi)
+            .collect::<Result<Vec<_>, _>>()?;
+        let max_order = modes.iter().map(|m| m.n as usize).max().unwrap_or(0);
+        let stride = max_order + 1;
+        Ok(Evaluator {
+            count,
+            max_order,
+            norms: modes.iter().map(|m| m.normalization()).collect(),
+            modes,
+            radial: vec![0.0; stride * stride],
+            radial_d: vec![0.0; stride * stride],
+            radial_over_rho: vec![0.0; stride * stride],
+            cos_k: vec![0.0; stride],
+            sin_k: vec![0.0; stride],
+        })
+    }
+
+    /// Number of terms evaluated.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// True when no terms are evaluated.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Fills the radial tables `R_n^m(rho)`, `dR/drho` and `R/rho` for `0 <= m <= n <= max`.
+    fn fill_radial(&mut self, rho: f64) {
+        let s = self.max_order + 1;
+        let (r, rd, rr) = (
+            &mut self.radial,
+            &mut self.radial_d,
+            &mut self.radial_over_rho,
+        );
+        for n in 0..s {
+            for m in (0..=n).rev() {
+                let i = n * s + m;
+                if (n - m) % 2 != 0 {
+                    r[i] = 0.0;
+                    rd[i] = 0.0;
+                    rr[i] = 0.0;
+                    continue;
+                }
+                if m == n {
+                    // R_n^n = rho^n.
+                    r[i] = rho.powi(n as i32);
+                    rd[i] = if n == 0 {
+                        0.0
+                    } else {
+                        n as f64 * rho.powi(n as i32 - 1)
+                    };
+                    rr[i] = if n == 0 { 0.0 } else { rho.powi(n as i32 - 1) };
+                    continue;
+                }
+                // n >= m + 2 here.
+                let a = (n - 1) * s + m.abs_diff(1);
+                let b = (n - 1) * s + (m + 1);
+                let c = (n - 2) * s + m;
+                let sum = r[a] + r[b];
+                r[i] = rho * sum - r[c];
+                rd[i] = sum + rho * (rd[a] + rd[b]) - rd[c];
+                // R/rho is only needed (and only finite at rho = 0) for m >= 1.
+                rr[i] = if m == 0 { 0.0 } else { sum - rr[c] };
+            }
+        }
+    }
+
+    fn fill_angular(&mut self, cos_t: f64, sin_t: f64) {
+        self.cos_k[0] = 1.0;
+        self.sin_k[0] = 0.0;
+        for k in 1..=self.max_order {
+            let (c, s) = (self.cos_k[k - 1], self.sin_k[k - 1]);
+            self.cos_k[k] = c * cos_t - s * sin_t;
+            self.sin_k[k] = s * cos_t + c * sin_t;
+        }
+    }
+
+    fn polar(x: f64, y: f64) -> (f64, f64, f64) {
+        let rho = x.hypot(y);
+        if rho > 0.0 {
+            (rho, x / rho, y / rho)
+        } else {
+            // Any direction works at the centre: the formulas below are continuous there.
+            (0.0, 1.0, 0.0)
+        }
+    }
+
+    /// Values `Z_j(x, y)` for `j = 0 .. len()` at a point of the unit disk (`x`, `y` in pupil
+    /// radii). Points outside the disk are evaluated by the same polynomials.
+    pub fn values(&mut self, x: f64, y: f64, out: &mut [f64]) {
+        let (rho, c, s) = Self::polar(x, y);
+        self.fill_radial(rho);
+        self.fill_angular(c, s);
+        let stride = self.max_order + 1;
+        for (j, o) in out.iter_mut().enumerate().take(self.count) {
+            let mode = self.modes[j];
+            let am = mode.m.unsigned_abs() as usize;
+            let r = self.radial[mode.n as usize * stride + am];
+            let ang = if mode.m >= 0 {
+                self.cos_k[am]
+            } else {
+                self.sin_k[am]
+            };
+            *o = self.norms[j] * r * ang;
+        }
+    }
+
+    /// Values and Cartesian gradients (`d/dx`, `d/dy`, per pupil radius) of `Z_j` at a point of
+    /// the unit disk.
+    pub fn values_and_gradients(
+        &mut self,
+        x: f64,
+        y: f64,
+        value: &mut [f64],
+        d_dx: &mut [f64],
+        d_dy: &mut [f64],
+    ) {
+        let (rho, c, s) = Self::polar(x, y);
+        self.fill_radial(rho);
+        self.fill_angular(c, s);
+        let stride = self.max_order + 1;
+        for j in 0..self.count {
+            let mode = self.modes[j];
+            let am = mode.m.unsigned_abs() as usize;
+            let k = mode.n as usize * stride + am;
+            let (r, rd, rr) = (self.radial[k], self.radial_d[k], self.radial_over_rho[k]);
+            // Angular factor and its theta-derivative.
+            let (ang, ang_t) = if mode.m >= 0 {
+                (self.cos_k[am], -(am as f64) * self.sin_k[am])
+            } else {
+                (self.sin_k[am], am as f64 * self.cos_k[am])
+            };
+            let nrm = self.norms[j];
+            value[j] = nrm * r * ang;
+            // d/dx = cos t d/drho - sin t / rho d/dt;  d/dy = sin t d/drho + cos t / rho d/dt.
+            d_dx[j] = nrm * (c * rd * ang - s * rr * ang_t);
+            d_dy[j] = nrm * (s * rd * ang + c * rr * ang_t);
+        }
+    }
+}
+
+/// `Z_j(x, y)` for one ANSI index at a point of the unit disk. Convenient, not fast: use
+/// [`Evaluator`] in loops.
+pub fn zernike(j: usize, x: f64, y: f64) -> Result<f64, IndexError> {
+    let mut ev = Evaluator::new(j + 1)?;
+    let mut out = vec![0.0; j + 1];
+    ev.values(x, y, &mut out);
+    Ok(out[j])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ansi_table_matches_the_standard() {
+        let table = [
+            (0, 0, 0),
+            (1, 1, -1),
+            (2, 1, 1),
+            (3, 2, -2),
+            (4, 2, 0),
+            (5, 2, 2),
+            (6, 3, -3),
+            (7, 3, -1),
+            (8, 3, 1),
+            (9, 3, 3),
+            (10, 4, -4),
+            (12, 4, 0),
+            (14, 4, 4),
+            (20, 5, 5),
+        ];
+        for (j, n, m) in table {
+            let mode = Mode::from_ansi(j).unwrap();
+            assert_eq!((mode.n, mode.m), (n, m), "ANSI {j}");
+            assert_eq!(mode.ansi(), j);
+        }
+    }
+
+    #[test]
+    fn noll_matches_published_pairs() {
+        for (ansi, noll) in [
+            (0, 1),
+            (1, 3),
+            (2, 2),
+            (3, 5),
+            (4, 4),
+            (5, 6),
+            (6, 9),
+            (7, 7),
+            (8, 8),
+            (9, 10),
+            (12, 11),
+        ] {
+            let mode = Mode::from_ansi(ansi).unwrap();
+            assert_eq!(mode.noll(), noll, "ANSI {ansi}");
+            assert_eq!(Mode::from_noll(noll).unwrap(), mode, "Noll {noll}");
+        }
+    }
+
+    #[test]
+    fn fringe_matches_published_pairs() {
+        // Fringe 1..=9: piston, x tilt, y tilt, defocus, astig 0, astig 45, coma x, coma y,
+        // spherical; 10, 11 trefoil; 16, 25, 36, 37 the secondary to quinary sphericals.
+        let table = [
+            (1, 0, 0),
+            (2, 1, 1),
+            (3, 1, -1),
+            (4, 2, 0),
+            (5, 2, 2),
+            (6, 2, -2),
+            (7, 3, 1),
+            (8, 3, -1),
+            (9, 4, 0),
+            (10, 3, 3),
+            (11, 3, -3),
+            (16, 6, 0),
+            (25, 8, 0),
+            (36, 10, 0),
+            (37, 12, 0),
+        ];
+        for (f, n, m) in table {
+            let mode = Mode::from_fringe(f).unwrap();
+            assert_eq!((mode.n, mode.m), (n, m), "Fringe {f}");
+            assert_eq!(mode.fringe(), f);
+        }
+    }
+
+    #[test]
+    fn all_orderings_round_trip_to_order_twenty() {
+        for j in 0..term_count(20) {
+            let mode = Mode::from_ansi(j).unwrap();
+            assert_eq!(Mode::from_noll(mode.noll()).unwrap(), mode);
+            assert_eq!(Mode::from_fringe(mode.fringe()).unwrap(), mode);
+        }
+        // Each ordering is a bijection on an order-complete set.
+        let count = term_count(20);
+        let mut nolls: Vec<_> = (0..count)
+            .map(|j| Mode::from_ansi(j).unwrap().noll())
+            .collect();
+        nolls.sort_unstable();
+        assert_eq!(nolls, (1..=count).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn invalid_modes_are_refused() {
+        assert!(Mode::new(2, 1).is_err());
+        assert!(Mode::new(1, 3).is_err());
+        assert!(Mode::from_noll(0).is_err());
+        assert!(Mode::from_fringe(0).is_err());
+        assert!(Mode::from_ansi(term_count(MAX_RADIAL_ORDER)).is_err());
+    }
+
+    #[test]
+    fn low_orders_have_their_closed_forms() {
+        let (x, y) = (0.3, -0.5);
+        let r2: f64 = x * x + y * y;
+        let s3 = 3f64.sqrt();
+        let s6 = 6f64.sqrt();
+        let s8 = 8f64.sqrt();
+        let expected = [
+            1.0,
+            2.0 * y,
+            2.0 * x,
+            s6 * 2.0 * x * y,
+            s3 * (2.0 * r2 - 1.0),
+            s6 * (x * x - y * y),
+            s8 * (3.0 * x * x * y - y * y * y),
+            s8 * (3.0 * r2 - 2.0) * y,
+            s8 * (3.0 * r2 - 2.0) * x,
+            s8 * (x * x * x - 3.0 * x * y * y),
+            0.0,
+            0.0,
+            5f64.sqrt() * (6.0 * r2 * r2 - 6.0 * r2 + 1.0),
+        ];
+        for (j, e) in expected.iter().enumerate() {
+            if j == 10 || j == 11 {
+                continue;
+            }
+            let v = zernike(j, x, y).unwrap();
+            assert!((v - e).abs() < 1e-13, "j={j}: {v} vs {e}");
+        }
+    }
+
+    /// Gauss-Legendre nodes and weights on [-1, 1] by Newton iteration on P_n.
+    fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|i| {
+                let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+                loop {
+                    let (mut p0, mut p1) = (1.0, x);
+                    for k in 2..=n {
+                        let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                        p0 = p1;
+                        p1 = p2;
+                    }
+                    let dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                    let dx = p1 / dp;
+                    x -= dx;
+                    if dx.abs() < 1e-15 {
+                        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+                        return (x, w);
+                    }
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn gram_matrix_is_identity_to_order_ten() {
+        // Products of order-10 terms are polynomials of degree 20 in x, y. In polar form the
+        // radial integrand rho * R R' has degree <= 21 (Gauss-Legendre with 12 nodes on
+        // rho in [0,1] is exact to degree 23) and the angular part is a trigonometric
+        // polynomial of degree <= 20 (the trapezoid rule with 32 > 20 nodes is exact).
+        let count = term_count(10);
+        let mut ev = Evaluator::new(count).unwrap();
+        let radial_nodes = gauss_legendre(12);
+        let n_theta = 32;
+        let mut gram = vec![0.0; count * count];
+        let mut z = vec![0.0; count];
+        for &(t, w) in &radial_nodes {
+            let rho = 0.5 * (t + 1.0);
+            let wr = 0.5 * w * rho;
+            for k in 0..n_theta {
+                let th = 2.0 * std::f64::consts::PI * k as f64 / n_theta as f64;
+                let wt = wr * 2.0 * std::f64::consts::PI / n_theta as f64;
+                ev.values(rho * th.cos(), rho * th.sin(), &mut z);
+                for a in 0..count {
+                    for b in 0..count {
+                        gram[a * count + b] += wt * z[a] * z[b];
+                    }
+                }
+            }
+        }
+        let area = std::f64::consts::PI;
+        for a in 0..count {
+            for b in 0..count {
+                let g = gram[a * count + b] / area;
+                let want = if a == b { 1.0 } else { 0.0 };
+                assert!((g - want).abs() < 1e-9, "G[{a},{b}] = {g}");
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let count = term_count(10);
+        let mut ev = Evaluator::new(count).unwrap();
+        let (mut v, mut gx, mut gy) = (vec![0.0; count], vec![0.0; count], vec![0.0; count]);
+        let (mut vp, mut vm) = (vec![0.0; count], vec![0.0; count]);
+        let h = 1e-6;
+        for &(x, y) in &[
+            (0.1, 0.2),
+            (-0.7, 0.3),
+            (0.0, -0.9),
+            (0.5, 0.5),
+            (1e-9, 0.0),
+        ] {
+            ev.values_and_gradients(x, y, &mut v, &mut gx, &mut gy);
+            ev.values(x + h, y, &mut vp);
+            ev.values(x - h, y, &mut vm);
+            for j in 0..count {
+                let fd = (vp[j] - vm[j]) / (2.0 * h);
+                assert!((fd - gx[j]).abs() < 1e-6, "d/dx j={j} at ({x},{y})");
+            }
+            ev.values(x, y + h, &mut vp);
+            ev.values(x, y - h, &mut vm);
+            for j in 0..count {
+                let fd = (vp[j] - vm[j]) / (2.0 * h);
+                assert!((fd - gy[j]).abs() < 1e-6, "d/dy j={j} at ({x},{y})");
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_at_the_centre_is_the_limit() {
+        let count = term_count(6);
+        let mut ev = Evaluator::new(count).unwrap();
+        let (mut v, mut gx, mut gy) = (vec![0.0; count], vec![0.0; count], vec![0.0; count]);
+        let (mut v2, mut gx2, mut gy2) = (vec![0.0; count], vec![0.0; count], vec![0.0; count]);
+        ev.values_and_gradients(0.0, 0.0, &mut v, &mut gx, &mut gy);
+        ev.values_and_gradients(1e-10, -1e-10, &mut v2, &mut gx2, &mut gy2);
+        for j in 0..count {
+            assert!(gx[j].is_finite() && gy[j].is_finite());
+            assert!((gx[j] - gx2[j]).abs() < 1e-8, "j={j}");
+            assert!((gy[j] - gy2[j]).abs() < 1e-8, "j={j}");
+        }
+        // Tilt terms: Z1 = 2y, Z2 = 2x.
+        assert!((gy[1] - 2.0).abs() < 1e-15 && gx[1].abs() < 1e-15);
+        assert!((gx[2] - 2.0).abs() < 1e-15 && gy[2].abs() < 1e-15);
+    }
+
+    #[test]
+    fn high_orders_stay_bounded_on_the_disk() {
+        // |Z_j| <= N on the unit disk; factorial formulas lose this at high order.
+        let count = term_count(MAX_RADIAL_ORDER);
+        let mut ev = Evaluator::new(count).unwrap();
+        let mut z = vec![0.0; count];
+        for &(x, y) in &[(1.0, 0.0), (0.6, 0.8), (0.3, -0.2), (0.0, 0.999)] {
+            ev.values(x, y, &mut z);
+            for (j, v) in z.iter().enumerate() {
+                let nrm = Mode::from_ansi(j).unwrap().normalization();
+                assert!(v.abs() <= nrm * (1.0 + 1e-9), "j={j}: {v} > {nrm}");
+            }
+        }
+    }
+}

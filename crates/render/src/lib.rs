@@ -1,0 +1,1 @@
+//! Vision-simulated rendering: depth layers, their blur by depth PSFs, compositing.

@@ -1,0 +1,30 @@
+//! `vsi`: vision-simulated imaging from the command line.
+//!
+//! The binary is thin: it parses arguments, calls the libraries and prints. Every failure
+//! is one line on stderr; bad input (a file, field or value the user can fix) exits with
+//! code 2, anything else with code 1.
+
+mod cmd;
+mod exit;
+
+use clap::{Parser, Subcommand};
+
+/// Vision-simulated imaging: from measurements of one person's eye, the picture that person sees.
+#[derive(Debug, Parser)]
+#[command(name = "vsi", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {}
+
+fn main() {
+    let cli = Cli::parse();
+    let result: anyhow::Result<()> = match cli.command {};
+    if let Err(err) = result {
+        eprintln!("vsi: error: {}", exit::one_line(&err));
+        std::process::exit(exit::code(&err));
+    }
+}
