@@ -20,6 +20,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {}
 
+#[allow(unreachable_code, unused_variables)] // until the first subcommand lands
 fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {};

@@ -124,7 +124,10 @@ impl Wavefront {
         for v in c.iter_mut().take(3) {
             *v = 0.0;
         }
-        Wavefront { coefficients_um: c, ..*self }
+        Wavefront {
+            coefficients_um: c,
+            ..*self
+        }
     }
 
     /// A copy with another wavelength label and the same coefficients.

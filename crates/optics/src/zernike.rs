@@ -19,6 +19,12 @@ use std::fmt;
 /// the bound only keeps tables small and catches nonsense indices early.
 pub const MAX_RADIAL_ORDER: u32 = 30;
 
+/// Last Fringe index given by the closed formula.
+const FRINGE_FORMULA_LAST: usize = 36;
+/// The standard Fringe set ends with the `(12, 0)` spherical term as number 37.
+const FRINGE_37_INDEX: usize = 37;
+const FRINGE_37: Mode = Mode { n: 12, m: 0 };
+
 /// A Zernike mode given by its radial order `n` and azimuthal frequency `m`
 /// (`|m| <= n`, `n - |m|` even).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -38,6 +44,9 @@ pub enum IndexError {
     /// A single index of an ordering that starts at 1 was given as 0.
     #[error("{ordering} indices start at 1, got 0")]
     ZeroIndex { ordering: Ordering },
+    /// A Fringe index beyond the standard set of 37.
+    #[error("Fringe index {j} is outside the standard Fringe set (1 to 37)")]
+    FringeOutOfRange { j: usize },
     /// The mode's radial order is above [`MAX_RADIAL_ORDER`].
     #[error("radial order {n} is above the supported maximum {MAX_RADIAL_ORDER}")]
     OrderTooHigh { n: u32 },
@@ -52,9 +61,10 @@ pub enum Ordering {
     /// Noll (1976): starts at 1; within order `n` by increasing `|m|`, even index = cosine
     /// term (`m > 0`), odd index = sine term (`m < 0`).
     Noll,
-    /// Fringe (University of Arizona): starts at 1,
-    /// `j = (1 + (n+|m|)/2)^2 - 2|m| + [m < 0]`. Only the index order is meant here: Fringe
-    /// coefficients are usually peak-normalised, which is a different polynomial scaling.
+    /// Fringe (University of Arizona): the standard set of 37 terms. Terms 1 to 36 follow
+    /// `j = (1 + (n+|m|)/2)^2 - 2|m| + [m < 0]`; term 37 is `(12, 0)` by the standard's own
+    /// exception. Only the index order is meant here: Fringe coefficients are usually
+    /// peak-normalised, which is a different polynomial scaling.
     Fringe,
 }
 
@@ -72,7 +82,7 @@ impl Mode {
     /// The mode `(n, m)`, checked.
     pub fn new(n: u32, m: i32) -> Result<Mode, IndexError> {
         let am = m.unsigned_abs();
-        if am > n || (n - am) % 2 != 0 {
+        if am > n || !(n - am).is_multiple_of(2) {
             return Err(IndexError::InvalidMode { n, m });
         }
         if n > MAX_RADIAL_ORDER {
@@ -127,45 +137,50 @@ impl Mode {
         // |m| owns the two slots first+|m|-1 and first+|m|; the even one is the cosine term.
         let lo = first + am - 1;
         let want_even = self.m > 0;
-        if (lo % 2 == 0) == want_even {
+        if lo.is_multiple_of(2) == want_even {
             lo
         } else {
             lo + 1
         }
     }
 
-    /// The mode of Fringe index `j` (1-based).
+    /// The mode of Fringe index `j` (1-based, `1 ..= 37`).
     pub fn from_fringe(j: usize) -> Result<Mode, IndexError> {
         if j == 0 {
             return Err(IndexError::ZeroIndex {
                 ordering: Ordering::Fringe,
             });
         }
-        // (n + |m|)/2 = s where s^2 < j <= (s+1)^2.
+        if j == FRINGE_37_INDEX {
+            return Ok(FRINGE_37);
+        }
+        if j > FRINGE_FORMULA_LAST {
+            return Err(IndexError::FringeOutOfRange { j });
+        }
+        // (n + |m|)/2 = s where s^2 < j <= (s+1)^2; then |m| = ((1+s)^2 - j) / 2.
         let mut s: usize = 0;
         while (s + 1) * (s + 1) < j {
             s += 1;
         }
-        for am in 0..=s {
-            let n = 2 * s - am;
-            for m in [am as i32, -(am as i32)] {
-                if am == 0 && m < 0 {
-                    continue;
-                }
-                let mode = Mode { n: n as u32, m };
-                if mode.fringe() == j {
-                    return Mode::new(mode.n, mode.m);
-                }
-            }
-        }
-        unreachable!("every positive integer is a Fringe index")
+        let below = (s + 1) * (s + 1) - j;
+        let am = below.div_ceil(2);
+        let m = if below % 2 == 1 {
+            -(am as i32)
+        } else {
+            am as i32
+        };
+        Mode::new((2 * s - am) as u32, m)
     }
 
-    /// Fringe index (1-based).
-    pub fn fringe(self) -> usize {
+    /// Fringe index (1-based), or `None` for a mode outside the standard 37-term Fringe set.
+    pub fn fringe(self) -> Option<usize> {
+        if self == FRINGE_37 {
+            return Some(FRINGE_37_INDEX);
+        }
         let am = self.m.unsigned_abs() as usize;
         let s = (self.n as usize + am) / 2;
-        (1 + s) * (1 + s) - 2 * am + usize::from(self.m < 0)
+        let j = (1 + s) * (1 + s) - 2 * am + usize::from(self.m < 0);
+        (j <= FRINGE_FORMULA_LAST).then_some(j)
     }
 
     /// The mode of index `j` in `ordering`.
@@ -213,7 +228,9 @@ pub fn order_for_terms(count: usize) -> u32 {
     if count == 0 {
         0
     } else {
-        Mode::from_ansi(count - 1).map(|m| m.n).unwrap_or(MAX_RADIAL_ORDER)
+        Mode::from_ansi(count - 1)
+            .map(|m| m.n)
+            .unwrap_or(MAX_RADIAL_ORDER)
     }
 }
 
@@ -463,7 +480,7 @@ mod tests {
         for (f, n, m) in table {
             let mode = Mode::from_fringe(f).unwrap();
             assert_eq!((mode.n, mode.m), (n, m), "Fringe {f}");
-            assert_eq!(mode.fringe(), f);
+            assert_eq!(mode.fringe(), Some(f));
         }
     }
 
@@ -472,8 +489,15 @@ mod tests {
         for j in 0..term_count(20) {
             let mode = Mode::from_ansi(j).unwrap();
             assert_eq!(Mode::from_noll(mode.noll()).unwrap(), mode);
-            assert_eq!(Mode::from_fringe(mode.fringe()).unwrap(), mode);
+            if let Some(f) = mode.fringe() {
+                assert_eq!(Mode::from_fringe(f).unwrap(), mode);
+            }
         }
+        // The 37 Fringe indices name 37 distinct modes.
+        let fringe: std::collections::HashSet<_> =
+            (1..=37).map(|f| Mode::from_fringe(f).unwrap()).collect();
+        assert_eq!(fringe.len(), 37);
+        assert!(Mode::from_fringe(38).is_err());
         // Each ordering is a bijection on an order-complete set.
         let count = term_count(20);
         let mut nolls: Vec<_> = (0..count)

@@ -41,7 +41,7 @@ impl Psf {
         mut data: Vec<f64>,
         energy_outside_window: f64,
     ) -> Result<Psf, PsfError> {
-        if size == 0 || size % 2 == 0 {
+        if size == 0 || size.is_multiple_of(2) {
             return Err(PsfError::EvenSize(size));
         }
         if data.len() != size * size {
