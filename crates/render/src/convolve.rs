@@ -1,0 +1,517 @@
+//! 2-D convolution of image fields with PSF kernels: FFT for wide kernels, direct for small.
+//!
+//! Conventions: a field is `w x h` row-major `f32` holding the *extended* input (the caller
+//! has already extended the scene beyond the region of interest by the kernel radius `r` on
+//! every side). [`Convolver::convolve_valid`] returns the "valid" part, `(w - 2r) x (h - 2r)`:
+//! output pixel `(y, x)` is `sum_{u,v} K[r+u][r+v] * in[y + r - u][x + r - v]`, the kernel in
+//! image orientation (a PSF: the perceived image of a point). Nothing wraps and nothing is
+//! assumed beyond the field, so both methods give the same numbers up to rounding.
+//!
+//! The FFT method pads to 7-smooth lengths, keeps its plans in cached planners, and computes
+//! each field's spectrum once however many kernels it is convolved with (three RGB PSFs).
+
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
+
+/// A convolution kernel: `(2r+1) x (2r+1)` row-major samples in image orientation, centred on
+/// `(r, r)`. Not renormalised: it is used as given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernel {
+    radius: usize,
+    data: Vec<f32>,
+}
+
+impl Kernel {
+    /// A kernel of side `2 * radius + 1` from row-major samples.
+    ///
+    /// # Panics
+    /// If `data` does not hold `(2r+1)^2` samples (a programming error, not input).
+    pub fn new(radius: usize, data: Vec<f32>) -> Kernel {
+        let s = 2 * radius + 1;
+        assert_eq!(
+            data.len(),
+            s * s,
+            "kernel of radius {radius} needs {} samples",
+            s * s
+        );
+        Kernel { radius, data }
+    }
+
+    /// The PSF's samples as a kernel.
+    pub fn from_psf(psf: &optics::Psf) -> Kernel {
+        Kernel::new(psf.center(), psf.data().iter().map(|&v| v as f32).collect())
+    }
+
+    /// The identity kernel.
+    pub fn delta() -> Kernel {
+        Kernel::new(0, vec![1.0])
+    }
+
+    /// Radius `r` (the side is `2r + 1`).
+    pub fn radius(&self) -> usize {
+        self.radius
+    }
+
+    /// Side length `2r + 1`.
+    pub fn size(&self) -> usize {
+        2 * self.radius + 1
+    }
+
+    /// Row-major samples.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// Sum of the samples.
+    pub fn sum(&self) -> f64 {
+        self.data.iter().map(|&v| v as f64).sum()
+    }
+
+    /// The same kernel zero-padded to a larger radius (or itself when `radius` is not larger).
+    pub fn padded(&self, radius: usize) -> Kernel {
+        if radius <= self.radius {
+            return self.clone();
+        }
+        let (s, n) = (self.size(), 2 * radius + 1);
+        let off = radius - self.radius;
+        let mut data = vec![0.0; n * n];
+        for row in 0..s {
+            data[(row + off) * n + off..][..s].copy_from_slice(&self.data[row * s..][..s]);
+        }
+        Kernel { radius, data }
+    }
+}
+
+/// Relative cost of one direct multiply-add against one FFT "sample times log2 length" unit,
+/// measured on x86-64 (AVX2) with rustfft 6: direct loops vectorise well, so they win up to
+/// kernels of about 11 x 11 for a single job.
+const FFT_COST_PER_SAMPLE_LOG2: f64 = 2.0;
+
+/// Smallest 7-smooth number (factors 2, 3, 5, 7 only) that is `>= n`; even when `even`.
+pub fn smooth_len(n: usize, even: bool) -> usize {
+    let mut m = n.max(1);
+    loop {
+        let mut k = m;
+        for p in [2, 3, 5, 7] {
+            while k.is_multiple_of(p) {
+                k /= p;
+            }
+        }
+        if k == 1 && (!even || m.is_multiple_of(2)) {
+            return m;
+        }
+        m += 1;
+    }
+}
+
+/// Which algorithm [`Convolver::convolve_valid`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Pick by a cost model.
+    Auto,
+    /// Direct summation.
+    Direct,
+    /// FFT.
+    Fft,
+}
+
+/// Convolves fields with kernels, keeping FFT plans between calls. Safe to share across
+/// threads.
+pub struct Convolver {
+    real: Mutex<RealFftPlanner<f32>>,
+    complex: Mutex<FftPlanner<f32>>,
+    method: Method,
+}
+
+impl Default for Convolver {
+    fn default() -> Self {
+        Convolver::new(Method::Auto)
+    }
+}
+
+impl std::fmt::Debug for Convolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Convolver")
+            .field("method", &self.method)
+            .finish()
+    }
+}
+
+/// The plans for one padded size.
+struct Plans {
+    wf: usize,
+    hf: usize,
+    r2c: Arc<dyn RealToComplex<f32>>,
+    c2r: Arc<dyn ComplexToReal<f32>>,
+    fwd: Arc<dyn Fft<f32>>,
+    inv: Arc<dyn Fft<f32>>,
+}
+
+impl Plans {
+    fn cols(&self) -> usize {
+        self.wf / 2 + 1
+    }
+}
+
+impl Convolver {
+    /// A convolver that uses `method` (normally [`Method::Auto`]).
+    pub fn new(method: Method) -> Convolver {
+        Convolver {
+            real: Mutex::new(RealFftPlanner::new()),
+            complex: Mutex::new(FftPlanner::new()),
+            method,
+        }
+    }
+
+    /// Convolves `fields` (each `w x h`) with `kernels` (all of one radius `r`) for each
+    /// `(field, kernel)` pair in `jobs`, returning one `(w - 2r) x (h - 2r)` output per job.
+    ///
+    /// # Panics
+    /// If the fields are smaller than a kernel, of the wrong length, or the kernels differ in
+    /// radius (programming errors).
+    pub fn convolve_valid(
+        &self,
+        w: usize,
+        h: usize,
+        fields: &[&[f32]],
+        kernels: &[&Kernel],
+        jobs: &[(usize, usize)],
+    ) -> Vec<Vec<f32>> {
+        let r = kernels.first().map_or(0, |k| k.radius());
+        assert!(
+            kernels.iter().all(|k| k.radius() == r),
+            "kernel radii differ"
+        );
+        assert!(fields.iter().all(|f| f.len() == w * h), "field length");
+        assert!(
+            w > 2 * r && h > 2 * r,
+            "field {w}x{h} smaller than kernel radius {r}"
+        );
+        let method = match self.method {
+            Method::Auto => choose(w, h, r, fields.len(), kernels.len(), jobs.len()),
+            m => m,
+        };
+        match method {
+            Method::Direct => jobs
+                .iter()
+                .map(|&(f, k)| direct_valid(w, h, fields[f], kernels[k]))
+                .collect(),
+            _ => self.fft_valid(w, h, fields, kernels, jobs),
+        }
+    }
+
+    fn plans(&self, wf: usize, hf: usize) -> Plans {
+        let (r2c, c2r) = {
+            let mut p = self.real.lock().unwrap_or_else(|e| e.into_inner());
+            (p.plan_fft_forward(wf), p.plan_fft_inverse(wf))
+        };
+        let (fwd, inv) = {
+            let mut p = self.complex.lock().unwrap_or_else(|e| e.into_inner());
+            (p.plan_fft_forward(hf), p.plan_fft_inverse(hf))
+        };
+        Plans {
+            wf,
+            hf,
+            r2c,
+            c2r,
+            fwd,
+            inv,
+        }
+    }
+
+    fn fft_valid(
+        &self,
+        w: usize,
+        h: usize,
+        fields: &[&[f32]],
+        kernels: &[&Kernel],
+        jobs: &[(usize, usize)],
+    ) -> Vec<Vec<f32>> {
+        let r = kernels[0].radius();
+        let p = self.plans(smooth_len(w, true), smooth_len(h, false));
+        let spectrum_of_field = |f: usize| {
+            let rows: Vec<(usize, &[f32])> =
+                (0..h).map(|y| (y, &fields[f][y * w..][..w])).collect();
+            forward(&p, &rows)
+        };
+        let field_spectra: Vec<Option<Vec<Complex32>>> = (0..fields.len())
+            .map(|f| jobs.iter().any(|j| j.0 == f).then(|| spectrum_of_field(f)))
+            .collect();
+        let kernel_spectra: Vec<Option<Vec<Complex32>>> = (0..kernels.len())
+            .map(|k| {
+                jobs.iter()
+                    .any(|j| j.1 == k)
+                    .then(|| kernel_spectrum(&p, kernels[k]))
+            })
+            .collect();
+        let scale = 1.0 / (p.wf * p.hf) as f32;
+        jobs.iter()
+            .map(|&(f, k)| {
+                let (fs, ks) = (
+                    field_spectra[f].as_ref().expect("computed above"),
+                    kernel_spectra[k].as_ref().expect("computed above"),
+                );
+                let mut prod: Vec<Complex32> = fs
+                    .par_iter()
+                    .zip(ks.par_iter())
+                    .map(|(a, b)| a * b * scale)
+                    .collect();
+                inverse_valid(&p, &mut prod, r..h - r, r..w - r)
+            })
+            .collect()
+    }
+}
+
+/// The algorithm the cost model picks for these sizes.
+fn choose(w: usize, h: usize, r: usize, fields: usize, kernels: usize, jobs: usize) -> Method {
+    let s = (2 * r + 1) as f64;
+    let out = ((w - 2 * r) * (h - 2 * r)) as f64;
+    let direct = jobs as f64 * out * s * s;
+    let (wf, hf) = (smooth_len(w, true) as f64, smooth_len(h, false) as f64);
+    let transforms = (fields.min(jobs) + kernels.min(jobs) + jobs) as f64;
+    let fft = transforms * wf * hf * (wf * hf).log2() * FFT_COST_PER_SAMPLE_LOG2 / 2.0;
+    if direct <= fft {
+        Method::Direct
+    } else {
+        Method::Fft
+    }
+}
+
+/// Spectrum of real rows placed at the given row indices of an `hf x wf` zero array, stored
+/// column-major: `wf/2 + 1` columns of `hf` complex values.
+fn forward(p: &Plans, rows: &[(usize, &[f32])]) -> Vec<Complex32> {
+    let c = p.cols();
+    let mut rowspec = vec![Complex32::default(); rows.len() * c];
+    rowspec
+        .par_chunks_mut(c)
+        .zip(rows.par_iter())
+        .for_each_init(
+            || (vec![0.0f32; p.wf], p.r2c.make_scratch_vec()),
+            |(buf, scratch), (out, (_, src))| {
+                buf[..src.len()].copy_from_slice(src);
+                buf[src.len()..].fill(0.0);
+                p.r2c
+                    .process_with_scratch(buf, out, scratch)
+                    .expect("buffer sizes match the plan");
+            },
+        );
+    let mut tmp = vec![Complex32::default(); rows.len() * c];
+    transpose::transpose(&rowspec, &mut tmp, c, rows.len());
+    drop(rowspec);
+    let mut spec = vec![Complex32::default(); c * p.hf];
+    spec.par_chunks_mut(p.hf)
+        .zip(tmp.par_chunks(rows.len()))
+        .for_each_init(
+            || vec![Complex32::default(); p.fwd.get_inplace_scratch_len()],
+            |scratch, (col, src)| {
+                for (i, (target, _)) in rows.iter().enumerate() {
+                    col[*target] = src[i];
+                }
+                p.fwd.process_with_scratch(col, scratch);
+            },
+        );
+    spec
+}
+
+/// Spectrum of a kernel wrapped so that its centre sits at index `(0, 0)`.
+fn kernel_spectrum(p: &Plans, k: &Kernel) -> Vec<Complex32> {
+    let (r, s) = (k.radius(), k.size());
+    let wrapped: Vec<Vec<f32>> = (0..s)
+        .map(|row| {
+            let mut line = vec![0.0f32; p.wf];
+            for col in 0..s {
+                line[(col + p.wf - r) % p.wf] += k.data()[row * s + col];
+            }
+            line
+        })
+        .collect();
+    let rows: Vec<(usize, &[f32])> = wrapped
+        .iter()
+        .enumerate()
+        .map(|(row, line)| ((row + p.hf - r) % p.hf, line.as_slice()))
+        .collect();
+    forward(p, &rows)
+}
+
+/// Inverse transform of a column-major spectrum (consumed as scratch), returning the rows and
+/// columns asked for, row-major.
+fn inverse_valid(
+    p: &Plans,
+    spec: &mut [Complex32],
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
+) -> Vec<f32> {
+    let c = p.cols();
+    spec.par_chunks_mut(p.hf).for_each_init(
+        || vec![Complex32::default(); p.inv.get_inplace_scratch_len()],
+        |scratch, col| p.inv.process_with_scratch(col, scratch),
+    );
+    let mut tmp = vec![Complex32::default(); c * p.hf];
+    transpose::transpose(spec, &mut tmp, p.hf, c);
+    let ow = cols.len();
+    let mut out = vec![0.0f32; rows.len() * ow];
+    out.par_chunks_mut(ow.max(1)).zip(rows).for_each_init(
+        || {
+            (
+                vec![Complex32::default(); c],
+                vec![0.0f32; p.wf],
+                p.c2r.make_scratch_vec(),
+            )
+        },
+        |(line, real, scratch), (dst, y)| {
+            line.copy_from_slice(&tmp[y * c..][..c]);
+            // A real signal's DC (and, for even lengths, Nyquist) bins are real; rounding
+            // leaves a tiny imaginary part that the inverse must not see.
+            line[0].im = 0.0;
+            if p.wf.is_multiple_of(2) {
+                line[c - 1].im = 0.0;
+            }
+            p.c2r
+                .process_with_scratch(line, real, scratch)
+                .expect("buffer sizes match the plan");
+            dst.copy_from_slice(&real[cols.clone()]);
+        },
+    );
+    out
+}
+
+/// Direct summation of the valid part, parallel over output rows.
+pub fn direct_valid(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f32> {
+    let (r, s) = (k.radius(), k.size());
+    let (ow, oh) = (w - 2 * r, h - 2 * r);
+    // Flipped so that the inner loop walks the input forwards.
+    let flipped: Vec<f32> = k.data().iter().rev().copied().collect();
+    let mut out = vec![0.0f32; ow * oh];
+    out.par_chunks_mut(ow).enumerate().for_each(|(oy, acc)| {
+        for a in 0..s {
+            let line = &field[(oy + a) * w..][..w];
+            for b in 0..s {
+                let kv = flipped[a * s + b];
+                if kv == 0.0 {
+                    continue;
+                }
+                for (o, v) in acc.iter_mut().zip(&line[b..b + ow]) {
+                    *o += kv * v;
+                }
+            }
+        }
+    });
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The definition, summed in f64 with explicit indices.
+    fn reference(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f64> {
+        let (r, s) = (k.radius() as isize, k.size() as isize);
+        let (ow, oh) = (w as isize - 2 * r, h as isize - 2 * r);
+        let mut out = Vec::new();
+        for y in 0..oh {
+            for x in 0..ow {
+                let mut acc = 0.0;
+                for u in -r..=r {
+                    for v in -r..=r {
+                        let kv = k.data()[((r + u) * s + r + v) as usize] as f64;
+                        let iy = y + r - u;
+                        let ix = x + r - v;
+                        acc += kv * field[(iy * w as isize + ix) as usize] as f64;
+                    }
+                }
+                out.push(acc);
+            }
+        }
+        out
+    }
+
+    fn pseudo_random(n: usize, seed: u64) -> Vec<f32> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 40) as f32 / (1u64 << 24) as f32
+            })
+            .collect()
+    }
+
+    #[test]
+    fn smooth_lengths() {
+        assert_eq!(smooth_len(97, false), 98);
+        assert_eq!(smooth_len(121, true), 126);
+        assert_eq!(smooth_len(1, true), 2);
+        assert_eq!(smooth_len(1080, false), 1080);
+    }
+
+    #[test]
+    fn direct_and_fft_match_the_definition_for_an_asymmetric_kernel() {
+        let (w, h) = (37, 29);
+        let field = pseudo_random(w * h, 7);
+        let mut kd = pseudo_random(49, 3);
+        kd[0] = 5.0; // a strong off-centre tap pins the orientation
+        let k = Kernel::new(3, kd);
+        let want = reference(w, h, &field, &k);
+        for method in [Method::Direct, Method::Fft] {
+            let got = Convolver::new(method).convolve_valid(w, h, &[&field], &[&k], &[(0, 0)]);
+            assert_eq!(got[0].len(), want.len());
+            let err = got[0]
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a as f64 - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-4, "{method:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn one_field_spectrum_serves_several_kernels() {
+        let (w, h) = (40, 21);
+        let fields = [pseudo_random(w * h, 1), pseudo_random(w * h, 2)];
+        let k1 = Kernel::new(2, pseudo_random(25, 4));
+        let k2 = Kernel::new(2, pseudo_random(25, 5));
+        let refs: Vec<&[f32]> = fields.iter().map(|f| f.as_slice()).collect();
+        let jobs = [(0, 0), (0, 1), (1, 1)];
+        let got = Convolver::new(Method::Fft).convolve_valid(w, h, &refs, &[&k1, &k2], &jobs);
+        for (out, &(f, k)) in got.iter().zip(&jobs) {
+            let want = reference(w, h, &fields[f], [&k1, &k2][k]);
+            let err = out
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a as f64 - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-4, "job {f},{k}: {err}");
+        }
+    }
+
+    #[test]
+    fn a_shifted_delta_moves_the_image_down_and_right() {
+        // Kernel tap at (r+1, r+2): a point is seen one row lower and two columns right.
+        let mut kd = vec![0.0; 25];
+        kd[3 * 5 + 4] = 1.0;
+        let k = Kernel::new(2, kd);
+        let (w, h) = (9, 9);
+        let mut field = vec![0.0; w * h];
+        field[4 * w + 4] = 1.0;
+        for method in [Method::Direct, Method::Fft] {
+            let out = Convolver::new(method).convolve_valid(w, h, &[&field], &[&k], &[(0, 0)]);
+            // Input (4,4) is output (2,2); seen at (3,4).
+            let i = out[0].iter().position(|v| *v > 0.5).unwrap();
+            assert_eq!((i / 5, i % 5), (3, 4), "{method:?}");
+        }
+    }
+
+    #[test]
+    fn padding_a_kernel_keeps_it_centred() {
+        let k = Kernel::new(1, (0..9).map(|v| v as f32).collect());
+        let p = k.padded(2);
+        assert_eq!(p.size(), 5);
+        assert_eq!(p.data()[2 * 5 + 2], 4.0);
+        assert_eq!(p.sum(), k.sum());
+    }
+}

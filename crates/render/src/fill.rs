@@ -1,0 +1,248 @@
+//! Filling unknown pixels: pull-push for the hidden parts of layers, nearest-valid for depth
+//! holes, and the distance band within which a hidden part is filled.
+//!
+//! Pull-push (Gortler et al. 1996): average known pixels 2x2 up a pyramid with weights capped
+//! at 1, then push back down, blending each pixel's own value with the bilinearly upsampled
+//! coarser one by its weight. Known pixels (weight 1) keep their values exactly.
+
+use std::collections::VecDeque;
+
+/// Fills the pixels whose `weight` is 0 in each of `fields` (`w x h`, row-major) from the
+/// known pixels around them; `weight` is 1 where known, 0 where unknown. With no known pixel
+/// at all the fields are left as they are.
+pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) {
+    if !weight.iter().any(|&v| v > 0.0) {
+        return;
+    }
+    let nf = fields.len();
+    // Level 0: premultiplied values and weights.
+    let mut levels: Vec<(usize, usize, Vec<f32>, Vec<f32>)> = Vec::new();
+    let mut vals = vec![0.0f32; nf * w * h];
+    for (f, field) in fields.iter().enumerate() {
+        for i in 0..w * h {
+            vals[i * nf + f] = field[i] * weight[i];
+        }
+    }
+    levels.push((w, h, vals, weight.to_vec()));
+    // Pull.
+    while {
+        let (lw, lh, _, _) = &levels[levels.len() - 1];
+        *lw > 1 || *lh > 1
+    } {
+        let (lw, lh, v, wt) = levels.last().expect("at least level 0");
+        let (cw, ch) = (lw.div_ceil(2), lh.div_ceil(2));
+        let mut cv = vec![0.0f32; nf * cw * ch];
+        let mut cwt = vec![0.0f32; cw * ch];
+        for y in 0..*lh {
+            for x in 0..*lw {
+                let (i, c) = (y * lw + x, (y / 2) * cw + x / 2);
+                cwt[c] += wt[i];
+                for f in 0..nf {
+                    cv[c * nf + f] += v[i * nf + f];
+                }
+            }
+        }
+        // Normalise to a weighted mean with weight min(1, sum): premultiplied by that weight.
+        for c in 0..cw * ch {
+            if cwt[c] > 0.0 {
+                let keep = cwt[c].min(1.0) / cwt[c];
+                for f in 0..nf {
+                    cv[c * nf + f] *= keep;
+                }
+                cwt[c] = cwt[c].min(1.0);
+            }
+        }
+        levels.push((cw, ch, cv, cwt));
+    }
+    // Push: colour (not premultiplied) of each level, from coarse to fine.
+    let (_, _, v, wt) = levels.last().expect("top level");
+    let mut colour: Vec<f32> = (0..nf)
+        .map(|f| v[f] / wt[0].max(f32::MIN_POSITIVE))
+        .collect();
+    for li in (0..levels.len() - 1).rev() {
+        let (lw, lh, v, wt) = &levels[li];
+        let (cw, ch) = (levels[li + 1].0, levels[li + 1].1);
+        let mut fine = vec![0.0f32; nf * lw * lh];
+        for y in 0..*lh {
+            // Fine pixel centre in coarse pixel coordinates.
+            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
+            for x in 0..*lw {
+                let (x0, x1, fx) = bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw);
+                let i = y * lw + x;
+                let a = wt[i];
+                for f in 0..nf {
+                    let at = |yy: usize, xx: usize| colour[(yy * cw + xx) * nf + f];
+                    let up = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x1))
+                        + fy * ((1.0 - fx) * at(y1, x0) + fx * at(y1, x1));
+                    // v is premultiplied by a.
+                    fine[i * nf + f] = v[i * nf + f] + (1.0 - a) * up;
+                }
+            }
+        }
+        colour = fine;
+    }
+    for (f, field) in fields.iter_mut().enumerate() {
+        for i in 0..w * h {
+            if weight[i] <= 0.0 {
+                field[i] = colour[i * nf + f];
+            }
+        }
+    }
+}
+
+/// The two neighbouring indices and the fraction between them for coordinate `u` on a grid of
+/// `n` samples, clamped at the ends.
+pub fn bilinear_taps(u: f32, n: usize) -> (usize, usize, f32) {
+    let u = u.clamp(0.0, (n - 1) as f32);
+    let i0 = u.floor() as usize;
+    let i1 = (i0 + 1).min(n - 1);
+    (i0, i1, u - i0 as f32)
+}
+
+/// Pixels within Chebyshev distance `radius` of a `true` pixel of `mask` (`w x h`).
+pub fn dilate(w: usize, h: usize, mask: &[bool], radius: usize) -> Vec<bool> {
+    // Distance along rows, then the minimum over the rows within reach.
+    let big = usize::MAX / 4;
+    let mut row_d = vec![big; w * h];
+    for y in 0..h {
+        let line = &mut row_d[y * w..][..w];
+        let mut last = big;
+        for x in 0..w {
+            last = if mask[y * w + x] {
+                0
+            } else {
+                last.saturating_add(1)
+            };
+            line[x] = last;
+        }
+        let mut last = big;
+        for x in (0..w).rev() {
+            last = if mask[y * w + x] {
+                0
+            } else {
+                last.saturating_add(1)
+            };
+            line[x] = line[x].min(last);
+        }
+    }
+    let near: Vec<bool> = row_d.iter().map(|&d| d <= radius).collect();
+    let mut col_d = vec![big; w * h];
+    for x in 0..w {
+        let mut last = big;
+        for y in 0..h {
+            last = if near[y * w + x] {
+                0
+            } else {
+                last.saturating_add(1)
+            };
+            col_d[y * w + x] = last;
+        }
+        let mut last = big;
+        for y in (0..h).rev() {
+            last = if near[y * w + x] {
+                0
+            } else {
+                last.saturating_add(1)
+            };
+            col_d[y * w + x] = col_d[y * w + x].min(last);
+        }
+    }
+    col_d.iter().map(|&d| d <= radius).collect()
+}
+
+/// Fills every pixel where `valid` is false with the value of a nearest valid pixel (by
+/// breadth-first search over 8-neighbours, so "nearest" in chessboard distance; ties go to the
+/// first reached). Returns the number of pixels filled, or `None` when no pixel is valid.
+pub fn fill_nearest(w: usize, h: usize, values: &mut [f32], valid: &[bool]) -> Option<usize> {
+    let mut queue: VecDeque<usize> = (0..w * h).filter(|&i| valid[i]).collect();
+    if queue.is_empty() {
+        return None;
+    }
+    let mut done = valid.to_vec();
+    let mut filled = 0;
+    while let Some(i) = queue.pop_front() {
+        let (y, x) = ((i / w) as isize, (i % w) as isize);
+        for (dy, dx) in [
+            (-1, 0),
+            (1, 0),
+            (0, -1),
+            (0, 1),
+            (-1, -1),
+            (-1, 1),
+            (1, -1),
+            (1, 1),
+        ] {
+            let (ny, nx) = (y + dy, x + dx);
+            if ny < 0 || nx < 0 || ny >= h as isize || nx >= w as isize {
+                continue;
+            }
+            let j = ny as usize * w + nx as usize;
+            if !done[j] {
+                done[j] = true;
+                values[j] = values[i];
+                filled += 1;
+                queue.push_back(j);
+            }
+        }
+    }
+    Some(filled)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pull_push_keeps_known_pixels_and_fills_a_uniform_hole_exactly() {
+        let (w, h) = (13, 9);
+        let mut f = vec![0.25f32; w * h];
+        let mut wt = vec![1.0f32; w * h];
+        for y in 3..7 {
+            for x in 4..10 {
+                f[y * w + x] = 0.0;
+                wt[y * w + x] = 0.0;
+            }
+        }
+        pull_push(w, h, &mut [&mut f], &wt);
+        assert!(f.iter().all(|v| (v - 0.25).abs() < 1e-6));
+    }
+
+    #[test]
+    fn pull_push_fills_between_two_colours_with_values_between_them() {
+        let (w, h) = (16, 4);
+        let mut f = vec![0.0f32; w * h];
+        let mut wt = vec![0.0f32; w * h];
+        for y in 0..h {
+            f[y * w] = 1.0;
+            wt[y * w] = 1.0;
+            f[y * w + w - 1] = 3.0;
+            wt[y * w + w - 1] = 1.0;
+        }
+        pull_push(w, h, &mut [&mut f], &wt);
+        assert_eq!(f[0], 1.0);
+        assert_eq!(f[w - 1], 3.0);
+        assert!(f.iter().all(|&v| (1.0..=3.0).contains(&v)));
+        assert!(f[2] < f[w - 3], "left stays nearer the left colour");
+    }
+
+    #[test]
+    fn dilation_is_a_square() {
+        let (w, h) = (7, 7);
+        let mut m = vec![false; w * h];
+        m[3 * w + 3] = true;
+        let d = dilate(w, h, &m, 2);
+        assert_eq!(d.iter().filter(|&&v| v).count(), 25);
+        assert!(d[w + 1] && !d[0]);
+    }
+
+    #[test]
+    fn holes_take_the_nearest_valid_depth() {
+        let mut v = vec![1.0, f32::NAN, f32::NAN, f32::NAN, 5.0];
+        let valid: Vec<bool> = v.iter().map(|x| !x.is_nan()).collect();
+        assert_eq!(fill_nearest(5, 1, &mut v, &valid), Some(3));
+        assert_eq!(v[1], 1.0);
+        assert_eq!(v[3], 5.0);
+        assert!(v[2] == 1.0 || v[2] == 5.0);
+        assert_eq!(fill_nearest(1, 1, &mut [0.0], &[false]), None);
+    }
+}

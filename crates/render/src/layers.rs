@@ -1,0 +1,225 @@
+//! Depth planes and the split of each pixel between its two nearest planes.
+//!
+//! Planes are sorted by dioptric distance, farthest (smallest D) first. A pixel at depth `D`
+//! between planes `k` and `k+1` is split linearly in diopters: weight `1 - t` on plane `k` and
+//! `t = (D - D_k) / (D_{k+1} - D_k)` on plane `k+1`; depths outside the planes go wholly to the
+//! end plane. Compositing far to near with "over" needs opacities, not weights: with
+//! `alpha_k = w_k / (w_0 + ... + w_k)` the "over" of all layers gives back exactly
+//! `sum_k w_k * colour`, so the split is seamless before blurring. For two planes that is
+//! opacity 1 on the far plane `k` and `t` on the near plane `k+1`, which is what
+//! [`Assignment`] stores.
+//!
+//! A pixel nearer than plane `k+1` hides layer `k` there (the layer is occluded, not absent):
+//! [`Role::Hidden`].
+
+use crate::image::DepthMap;
+
+/// The seed's angular blur step between planes: 1 arcmin in radians.
+pub const THETA_RAD: f64 = 2.91e-4;
+
+/// The seed's plane spacing in diopters for a pupil of `pupil_mm`: `dD = Theta / p`
+/// (0.0485 D at 6 mm), so neighbouring planes' blur disks differ by 1 arcmin.
+pub fn default_spacing_d(pupil_mm: f64) -> f64 {
+    THETA_RAD / (pupil_mm * 1e-3)
+}
+
+/// Planes at constant spacing `spacing_d` from the farthest depth present, covering all
+/// depths, keeping only those that some pixel uses. A flat scene gives one plane at exactly
+/// its depth.
+pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
+    let (lo, hi) = depth.range();
+    let (lo, hi) = (lo as f64, hi as f64);
+    let n = ((hi - lo) / spacing_d - 1e-9).ceil().max(0.0) as usize + 1;
+    let grid: Vec<f64> = (0..n).map(|k| lo + k as f64 * spacing_d).collect();
+    let a = Assignment::new(depth, &grid);
+    let mut used = vec![false; n];
+    for (&k, &t) in a.plane.iter().zip(&a.near_alpha) {
+        used[k as usize] = true;
+        if t > 0.0 {
+            used[k as usize + 1] = true;
+        }
+    }
+    grid.into_iter()
+        .zip(used)
+        .filter_map(|(d, u)| u.then_some(d))
+        .collect()
+}
+
+/// How a pixel relates to one layer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Role {
+    /// The pixel belongs (partly) to the layer with this opacity.
+    Visible(f32),
+    /// The pixel is nearer than the layer: the layer is behind it.
+    Hidden,
+    /// The pixel is farther than the layer: the layer is empty there.
+    Empty,
+}
+
+/// Each pixel's far plane and its opacity on the next nearer plane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assignment {
+    /// Index of the pixel's far plane (opacity 1 there).
+    pub plane: Vec<u32>,
+    /// Opacity on plane `plane + 1` (0 when the pixel lies on its far plane).
+    pub near_alpha: Vec<f32>,
+    /// Number of planes.
+    pub planes: usize,
+}
+
+impl Assignment {
+    /// The split of every pixel of `depth` between `planes` (sorted ascending, not empty).
+    ///
+    /// # Panics
+    /// If `planes` is empty (checked by the pipeline).
+    pub fn new(depth: &DepthMap, planes: &[f64]) -> Assignment {
+        assert!(!planes.is_empty(), "no planes");
+        let n = planes.len();
+        let mut plane = Vec::with_capacity(depth.diopters().len());
+        let mut near_alpha = Vec::with_capacity(depth.diopters().len());
+        for &d in depth.diopters() {
+            let d = d as f64;
+            // Index of the last plane at or before d (farther or equal).
+            let k = planes.partition_point(|&p| p <= d).saturating_sub(1);
+            let t = if k + 1 < n && d > planes[k] {
+                ((d - planes[k]) / (planes[k + 1] - planes[k])) as f32
+            } else {
+                0.0
+            };
+            plane.push(k as u32);
+            near_alpha.push(t);
+        }
+        Assignment {
+            plane,
+            near_alpha,
+            planes: n,
+        }
+    }
+
+    /// Pixel `i`'s role in layer `k`.
+    pub fn role(&self, i: usize, k: usize) -> Role {
+        let p = self.plane[i] as usize;
+        let t = self.near_alpha[i];
+        if p == k {
+            Role::Visible(1.0)
+        } else if p + 1 == k && t > 0.0 {
+            Role::Visible(t)
+        } else if p > k {
+            Role::Hidden
+        } else {
+            Role::Empty
+        }
+    }
+
+    /// Bounding box `[x0, x1) x [y0, y1)` of each layer's visible pixels in a `width`-wide
+    /// image; `None` for an empty layer.
+    pub fn bounding_boxes(&self, width: usize) -> Vec<Option<Rect>> {
+        let mut boxes: Vec<Option<Rect>> = vec![None; self.planes];
+        for (i, (&p, &t)) in self.plane.iter().zip(&self.near_alpha).enumerate() {
+            let (y, x) = (i / width, i % width);
+            let mut grow = |k: usize| {
+                let b = boxes[k].get_or_insert(Rect {
+                    x0: x,
+                    x1: x + 1,
+                    y0: y,
+                    y1: y + 1,
+                });
+                b.x0 = b.x0.min(x);
+                b.x1 = b.x1.max(x + 1);
+                b.y0 = b.y0.min(y);
+                b.y1 = b.y1.max(y + 1);
+            };
+            grow(p as usize);
+            if t > 0.0 {
+                grow(p as usize + 1);
+            }
+        }
+        boxes
+    }
+}
+
+/// A pixel rectangle `[x0, x1) x [y0, y1)`; coordinates may lie outside the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rect {
+    /// First column.
+    pub x0: usize,
+    /// One past the last column.
+    pub x1: usize,
+    /// First row.
+    pub y0: usize,
+    /// One past the last row.
+    pub y1: usize,
+}
+
+impl Rect {
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.x1 - self.x0
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.y1 - self.y0
+    }
+
+    /// Grown by `m` on every side, clipped to `width x height`.
+    pub fn grown_clipped(&self, m: usize, width: usize, height: usize) -> Rect {
+        Rect {
+            x0: self.x0.saturating_sub(m),
+            x1: (self.x1 + m).min(width),
+            y0: self.y0.saturating_sub(m),
+            y1: (self.y1 + m).min(height),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_seed_spacing_at_6_mm() {
+        assert!((default_spacing_d(6.0) - 0.0485).abs() < 1e-4);
+        assert!((default_spacing_d(3.0) - 0.097).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_flat_scene_gets_one_plane_at_its_depth() {
+        let d = DepthMap::uniform(5, 4, 2.5).unwrap();
+        assert_eq!(plan_planes(&d, 0.05), vec![2.5f32 as f64]);
+    }
+
+    #[test]
+    fn empty_planes_are_skipped_and_the_split_is_linear() {
+        // Two depths far apart: 0 D and 1 D at 0.1 D spacing: planes 0 and 1 only.
+        let d = DepthMap::from_diopters(2, 1, vec![0.0, 1.0]).unwrap();
+        let planes = plan_planes(&d, 0.1);
+        assert_eq!(planes.len(), 2);
+        assert!((planes[1] - 1.0).abs() < 1e-9);
+        let d = DepthMap::from_diopters(3, 1, vec![0.0, 0.25, 1.0]).unwrap();
+        let a = Assignment::new(&d, &[0.0, 0.5, 1.0]);
+        assert_eq!(a.plane, vec![0, 0, 2]);
+        assert_eq!(a.near_alpha, vec![0.0, 0.5, 0.0]);
+        assert_eq!(a.role(1, 0), Role::Visible(1.0));
+        assert_eq!(a.role(1, 1), Role::Visible(0.5));
+        assert_eq!(a.role(2, 1), Role::Hidden);
+        assert_eq!(a.role(0, 1), Role::Empty);
+    }
+
+    #[test]
+    fn over_compositing_the_opacities_gives_back_the_linear_weights() {
+        // Pixel at t = 0.3 between planes 2 and 3: over(far alpha 1, near alpha 0.3).
+        let d = DepthMap::from_diopters(1, 1, vec![2.3]).unwrap();
+        let a = Assignment::new(&d, &[0.0, 1.0, 2.0, 3.0]);
+        let (far, near) = (0.7f32, 1.0f32); // colours of the two layer copies
+        let Role::Visible(a2) = a.role(0, 2) else {
+            panic!()
+        };
+        let Role::Visible(a3) = a.role(0, 3) else {
+            panic!()
+        };
+        let over = a3 * near + (1.0 - a3) * a2 * far;
+        let linear = 0.7 * far + 0.3 * near;
+        assert!((over - linear).abs() < 1e-6, "{over} {linear}");
+    }
+}

@@ -1,0 +1,448 @@
+//! The render: layers from depth, hidden parts filled, each blurred by its plane's PSF,
+//! composited far to near.
+//!
+//! Per layer `k` (see [`crate::layers`] for the split):
+//! 1. The layer's visible pixels and their bounding box; the region worked on is that box grown
+//!    by the fill radius `R_k = r_k + max_{j nearer} r_j` (`r` a kernel radius in pixels): a
+//!    nearer layer's blurred edge is transparent up to `r_j` inside it, and this layer's own
+//!    blur reaches `r_k` further, so that much of the hidden part can show.
+//! 2. Hidden pixels (a nearer surface in front) within `R_k` of visible ones are given opacity
+//!    1 and colours from pull-push of the visible ones ([`crate::fill`]): behind a near object
+//!    the far layer continues, so its blur pulls in plausible colour, not black.
+//! 3. Colour (premultiplied) and opacity are convolved with the plane's kernel over that region
+//!    grown by `r_k`, the scene extended beyond the frame by edge replication (so the frame does
+//!    not darken at its edges).
+//! 4. The result is put "over" the layers behind it; at the end colour is divided by coverage.
+//!
+//! Reduced resolution: when a render has more than one plane and a kernel is wide and smooth,
+//! the layer is box-averaged by an integer factor `f`, convolved with the kernel resampled to
+//! the coarse grid and upsampled bilinearly. `f` is the largest factor (at most
+//! [`crate::kernel::MAX_REDUCE`]) whose extra blur changes a sharp edge's blurred profile by at
+//! most [`RenderSettings::reduce_tolerance`] and that keeps at least
+//! [`RenderSettings::min_coarse_px`] coarse pixels across the kernel
+//! ([`crate::kernel::reduce_factor`]). A single-plane (flat) render always runs at full
+//! resolution, so it equals the image convolved with that plane's PSF.
+
+use rayon::prelude::*;
+
+use crate::composite::Accumulator;
+use crate::convolve::{Convolver, Kernel, Method};
+use crate::fill::{bilinear_taps, dilate, pull_push};
+use crate::image::{DepthMap, LinearImage};
+use crate::kernel::{coarse_kernel, kernel_for, reduce_factor};
+use crate::layers::{Assignment, Rect, Role};
+use crate::RenderError;
+
+/// The PSF of one depth plane: one for all channels, or one per channel (R, G, B).
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanePsf {
+    /// One PSF for all three channels.
+    Mono(optics::Psf),
+    /// One PSF per channel, R G B.
+    Rgb(Box<[optics::Psf; 3]>),
+}
+
+/// A depth plane: its dioptric distance (1/m; 0 is infinity) and its object-space PSF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthPlane {
+    /// Dioptric distance of the plane in 1/m.
+    pub diopters: f64,
+    /// The PSF at that distance (any sampling; resampled to the image's).
+    pub psf: PlanePsf,
+}
+
+/// How the render trades speed for exactness. Defaults are documented on each field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    /// Fill each layer's hidden part before blurring (default true). Off only to show what it
+    /// prevents.
+    pub fill_hidden: bool,
+    /// Largest change in a sharp edge's blurred profile (fraction of its contrast) allowed by
+    /// reduced-resolution convolution (default 0.01); 0 keeps every layer at full resolution.
+    pub reduce_tolerance: f64,
+    /// Fewest coarse pixels across a kernel when reduced (default 8).
+    pub min_coarse_px: usize,
+    /// Convolution algorithm (default [`Method::Auto`]: direct for small kernels, else FFT).
+    pub method: Method,
+    /// Layers blurred at once, each on its own thread (default 0: twice the rayon threads).
+    pub layers_in_flight: usize,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            fill_hidden: true,
+            reduce_tolerance: 0.01,
+            min_coarse_px: 8,
+            method: Method::Auto,
+            layers_in_flight: 0,
+        }
+    }
+}
+
+/// What the render did with one layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerStats {
+    /// Dioptric distance of the plane.
+    pub diopters: f64,
+    /// Output region written (full-resolution pixels).
+    pub region: Rect,
+    /// Kernel radius in full-resolution pixels.
+    pub kernel_radius: usize,
+    /// Reduction factor used (1 = full resolution).
+    pub reduce: usize,
+}
+
+/// A finished render.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The simulated image, linear light, same size and sampling as the input.
+    pub image: LinearImage,
+    /// Coverage per channel before normalisation (1 means no light was lost or gained).
+    pub coverage: [Vec<f32>; 3],
+    /// One entry per non-empty layer, far to near.
+    pub layers: Vec<LayerStats>,
+}
+
+/// A blurred layer ready for compositing.
+struct Blurred {
+    region: Rect,
+    colour: [Vec<f32>; 3],
+    coverage: [Vec<f32>; 3],
+    stats: LayerStats,
+}
+
+/// Everything the layers share.
+struct Context<'a> {
+    image: &'a LinearImage,
+    assign: Assignment,
+    boxes: Vec<Option<Rect>>,
+    kernels: Vec<[Kernel; 3]>,
+    mono: Vec<bool>,
+    fill_radius: Vec<usize>,
+    reduce: Vec<usize>,
+    convolver: Convolver,
+    diopters: Vec<f64>,
+}
+
+/// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
+/// increasing diopters), with depths from `depth` (same size). Depths outside the planes go to
+/// the nearest end plane. `progress(done, total)` is called after each layer.
+pub fn render(
+    image: &LinearImage,
+    depth: &DepthMap,
+    planes: &[DepthPlane],
+    settings: &RenderSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Rendered, RenderError> {
+    let (w, h) = (image.width(), image.height());
+    if (depth.width(), depth.height()) != (w, h) {
+        return Err(RenderError::SizeMismatch {
+            what: "depth map",
+            expected: (w, h),
+            got: (depth.width(), depth.height()),
+        });
+    }
+    if planes.is_empty() {
+        return Err(RenderError::NoPlanes);
+    }
+    for (i, p) in planes.iter().enumerate() {
+        if !p.diopters.is_finite() || (i > 0 && p.diopters <= planes[i - 1].diopters) {
+            return Err(RenderError::PlanesNotSorted {
+                index: i,
+                diopters: p.diopters,
+            });
+        }
+    }
+    let diopters: Vec<f64> = planes.iter().map(|p| p.diopters).collect();
+    let assign = Assignment::new(depth, &diopters);
+    let boxes = assign.bounding_boxes(w);
+    let ap = image.arcmin_per_px();
+    let kernels: Vec<[Kernel; 3]> = planes
+        .par_iter()
+        .map(|p| {
+            let ks: [Kernel; 3] = match &p.psf {
+                PlanePsf::Mono(psf) => {
+                    let k = kernel_for(psf, ap);
+                    [k.clone(), k.clone(), k]
+                }
+                PlanePsf::Rgb(psfs) => std::array::from_fn(|c| kernel_for(&psfs[c], ap)),
+            };
+            let r = ks.iter().map(Kernel::radius).max().unwrap_or(0);
+            ks.map(|k| k.padded(r))
+        })
+        .collect();
+    let mono = planes
+        .iter()
+        .map(|p| matches!(p.psf, PlanePsf::Mono(_)))
+        .collect();
+    let radius: Vec<usize> = kernels.iter().map(|k| k[0].radius()).collect();
+    // Largest kernel radius among the non-empty planes nearer than each plane.
+    let mut nearer_max = vec![0usize; planes.len()];
+    let mut run = 0;
+    for k in (0..planes.len()).rev() {
+        nearer_max[k] = run;
+        if boxes[k].is_some() {
+            run = run.max(radius[k]);
+        }
+    }
+    let fill_radius = (0..planes.len())
+        .map(|k| {
+            if settings.fill_hidden {
+                radius[k] + nearer_max[k]
+            } else {
+                0
+            }
+        })
+        .collect();
+    let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
+    let reduce = kernels
+        .iter()
+        .map(|ks| {
+            if !reducible {
+                return 1;
+            }
+            ks.iter()
+                .map(|k| reduce_factor(k, settings.reduce_tolerance, settings.min_coarse_px))
+                .min()
+                .unwrap_or(1)
+        })
+        .collect();
+    let ctx = Context {
+        image,
+        assign,
+        boxes,
+        kernels,
+        mono,
+        fill_radius,
+        reduce,
+        convolver: Convolver::new(settings.method),
+        diopters,
+    };
+
+    let todo: Vec<usize> = (0..planes.len())
+        .filter(|&k| ctx.boxes[k].is_some())
+        .collect();
+    let in_flight = match settings.layers_in_flight {
+        0 => 2 * rayon::current_num_threads(),
+        n => n,
+    };
+    let mut acc = Accumulator::new(w, h);
+    let mut stats = Vec::with_capacity(todo.len());
+    let mut done = 0;
+    for chunk in todo.chunks(in_flight.max(1)) {
+        let blurred: Vec<Blurred> = chunk.par_iter().map(|&k| ctx.blur_layer(k)).collect();
+        for b in blurred {
+            acc.over(
+                b.region,
+                [&b.colour[0], &b.colour[1], &b.colour[2]],
+                [&b.coverage[0], &b.coverage[1], &b.coverage[2]],
+            );
+            stats.push(b.stats);
+            done += 1;
+            progress(done, todo.len());
+        }
+    }
+    Ok(Rendered {
+        image: acc.finish(ap),
+        coverage: std::array::from_fn(|c| acc.coverage(c).to_vec()),
+        layers: stats,
+    })
+}
+
+/// Premultiplied colour (3) and opacity (1) of a layer over a region of the frame; zero
+/// outside it. Sampling outside the frame replicates the frame's edge.
+struct LayerFields {
+    region: Rect,
+    fields: [Vec<f32>; 4],
+    frame: (usize, usize),
+}
+
+impl LayerFields {
+    fn at(&self, f: usize, x: isize, y: isize) -> f32 {
+        let x = x.clamp(0, self.frame.0 as isize - 1) as usize;
+        let y = y.clamp(0, self.frame.1 as isize - 1) as usize;
+        let r = &self.region;
+        if x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1 {
+            return 0.0;
+        }
+        self.fields[f][(y - r.y0) * r.width() + (x - r.x0)]
+    }
+
+    /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
+    /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
+    /// `f > 1` coordinates are in units of blocks.
+    fn extract(&self, x0: isize, y0: isize, w: usize, h: usize, f: usize) -> [Vec<f32>; 4] {
+        let norm = 1.0 / (f * f) as f32;
+        std::array::from_fn(|fi| {
+            let mut out = vec![0.0f32; w * h];
+            out.par_chunks_mut(w).enumerate().for_each(|(ry, line)| {
+                for (rx, v) in line.iter_mut().enumerate() {
+                    let (bx, by) = (
+                        (x0 + rx as isize) * f as isize,
+                        (y0 + ry as isize) * f as isize,
+                    );
+                    let mut s = 0.0;
+                    for dy in 0..f as isize {
+                        for dx in 0..f as isize {
+                            s += self.at(fi, bx + dx, by + dy);
+                        }
+                    }
+                    *v = s * norm;
+                }
+            });
+            out
+        })
+    }
+}
+
+impl Context<'_> {
+    /// The layer's colour and opacity over its working region, hidden part filled.
+    fn layer_fields(&self, k: usize) -> LayerFields {
+        let (w, h) = (self.image.width(), self.image.height());
+        let vis_box = self.boxes[k].expect("only non-empty layers are blurred");
+        let fr = self.fill_radius[k];
+        let region = vis_box.grown_clipped(fr, w, h);
+        let (rw, rh) = (region.width(), region.height());
+        let mut alpha = vec![0.0f32; rw * rh];
+        let mut known = vec![0.0f32; rw * rh];
+        let mut hidden = vec![false; rw * rh];
+        let mut colour: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0f32; rw * rh]);
+        for ry in 0..rh {
+            for rx in 0..rw {
+                let (i, j) = ((region.y0 + ry) * w + region.x0 + rx, ry * rw + rx);
+                match self.assign.role(i, k) {
+                    Role::Visible(a) => {
+                        alpha[j] = a;
+                        known[j] = 1.0;
+                        for (c, col) in colour.iter_mut().enumerate() {
+                            col[j] = self.image.channel(c)[i];
+                        }
+                    }
+                    Role::Hidden => hidden[j] = true,
+                    Role::Empty => {}
+                }
+            }
+        }
+        if fr > 0 && hidden.iter().any(|&v| v) {
+            let [c0, c1, c2] = &mut colour;
+            pull_push(rw, rh, &mut [c0, c1, c2], &known);
+            let visible: Vec<bool> = known.iter().map(|&v| v > 0.0).collect();
+            let near = dilate(rw, rh, &visible, fr);
+            for j in 0..rw * rh {
+                if hidden[j] && near[j] {
+                    alpha[j] = 1.0;
+                }
+            }
+        }
+        let [c0, c1, c2] = colour;
+        let pre = [c0, c1, c2].map(|c| c.iter().zip(&alpha).map(|(v, a)| v * a).collect());
+        let [p0, p1, p2]: [Vec<f32>; 3] = pre;
+        LayerFields {
+            region,
+            fields: [p0, p1, p2, alpha],
+            frame: (w, h),
+        }
+    }
+
+    /// The convolution jobs for a layer: outputs are colour R G B, then coverage R (G B).
+    fn jobs(&self, k: usize) -> Vec<(usize, usize)> {
+        if self.mono[k] {
+            vec![(0, 0), (1, 0), (2, 0), (3, 0)]
+        } else {
+            vec![(0, 0), (1, 1), (2, 2), (3, 0), (3, 1), (3, 2)]
+        }
+    }
+
+    fn blur_layer(&self, k: usize) -> Blurred {
+        let (w, h) = (self.image.width(), self.image.height());
+        let lf = self.layer_fields(k);
+        let r = self.kernels[k][0].radius();
+        let out = lf.region.grown_clipped(r, w, h);
+        let f = self.reduce[k];
+        let jobs = self.jobs(k);
+        let nk = if self.mono[k] { 1 } else { 3 };
+        let results: Vec<Vec<f32>> = if f == 1 {
+            let (iw, ih) = (out.width() + 2 * r, out.height() + 2 * r);
+            let (x0, y0) = (out.x0 as isize - r as isize, out.y0 as isize - r as isize);
+            let input = lf.extract(x0, y0, iw, ih, 1);
+            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
+            let ks: Vec<&Kernel> = self.kernels[k][..nk].iter().collect();
+            self.convolver.convolve_valid(iw, ih, &fields, &ks, &jobs)
+        } else {
+            let coarse: Vec<Kernel> = self.kernels[k][..nk]
+                .iter()
+                .map(|kk| coarse_kernel(kk, f))
+                .collect();
+            let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
+            let coarse: Vec<Kernel> = coarse.iter().map(|kk| kk.padded(rc)).collect();
+            // Coarse output cells covering the output region with one cell to spare for
+            // interpolation; cell m covers frame pixels [m f, m f + f).
+            let fi = f as isize;
+            let cx0 = (out.x0 as isize).div_euclid(fi) - 1;
+            let cy0 = (out.y0 as isize).div_euclid(fi) - 1;
+            let cx1 = (out.x1 as isize + fi - 1).div_euclid(fi) + 1;
+            let cy1 = (out.y1 as isize + fi - 1).div_euclid(fi) + 1;
+            let (cw, ch) = ((cx1 - cx0) as usize, (cy1 - cy0) as usize);
+            let (iw, ih) = (cw + 2 * rc, ch + 2 * rc);
+            let input = lf.extract(cx0 - rc as isize, cy0 - rc as isize, iw, ih, f);
+            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
+            let ks: Vec<&Kernel> = coarse.iter().collect();
+            let small = self.convolver.convolve_valid(iw, ih, &fields, &ks, &jobs);
+            small
+                .iter()
+                .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))
+                .collect()
+        };
+        let mut it = results.into_iter();
+        let colour: [Vec<f32>; 3] = std::array::from_fn(|_| it.next().expect("three colours"));
+        let coverage: [Vec<f32>; 3] = if self.mono[k] {
+            let a = it.next().expect("coverage");
+            [a.clone(), a.clone(), a]
+        } else {
+            std::array::from_fn(|_| it.next().expect("three coverages"))
+        };
+        Blurred {
+            region: out,
+            colour,
+            coverage,
+            stats: LayerStats {
+                diopters: self.diopters[k],
+                region: out,
+                kernel_radius: r,
+                reduce: f,
+            },
+        }
+    }
+}
+
+/// Bilinear upsampling of a coarse field (`cw x ch` cells, cell `(0, 0)` at coarse
+/// coordinates `(cx0, cy0)`, each `f` frame pixels wide) onto the frame region `out`.
+fn upsample(
+    s: &[f32],
+    cw: usize,
+    ch: usize,
+    cx0: isize,
+    cy0: isize,
+    f: usize,
+    out: Rect,
+) -> Vec<f32> {
+    let ff = f as f32;
+    let xt: Vec<(usize, usize, f32)> = (out.x0..out.x1)
+        .map(|x| bilinear_taps((x as f32 + 0.5) / ff - 0.5 - cx0 as f32, cw))
+        .collect();
+    let mut o = vec![0.0f32; out.width() * out.height()];
+    o.par_chunks_mut(out.width())
+        .enumerate()
+        .for_each(|(ry, line)| {
+            let y = out.y0 + ry;
+            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / ff - 0.5 - cy0 as f32, ch);
+            let (r0, r1) = (&s[y0 * cw..][..cw], &s[y1 * cw..][..cw]);
+            for (v, &(x0, x1, fx)) in line.iter_mut().zip(&xt) {
+                let top = r0[x0] + fx * (r0[x1] - r0[x0]);
+                let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
+                *v = top + fy * (bot - top);
+            }
+        });
+    o
+}

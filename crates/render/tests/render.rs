@@ -1,0 +1,311 @@
+//! The render against physics and against obvious references: flat scenes, seams, occlusion.
+
+mod common;
+
+use common::*;
+use render::{
+    default_spacing_d, plan_planes, render, DepthMap, DepthPlane, LinearImage, PlanePsf,
+    RenderSettings,
+};
+
+const PUPIL_MM: f64 = 6.0;
+const ARCMIN: f64 = 1.0;
+
+fn quiet(_: usize, _: usize) {}
+
+fn textured(w: usize, h: usize, seed: u64) -> LinearImage {
+    let channels = [0, 1, 2].map(|c| pseudo_random(w * h, seed + c));
+    LinearImage::new(w, h, ARCMIN, channels).unwrap()
+}
+
+fn max_dev_from(img: &LinearImage, rgb: [f32; 3]) -> f64 {
+    (0..3)
+        .flat_map(|c| {
+            img.channel(c)
+                .iter()
+                .map(move |&v| ((v - rgb[c]) / rgb[c]).abs() as f64)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn coverage_range(cov: &[Vec<f32>; 3]) -> (f32, f32) {
+    cov.iter()
+        .flatten()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+}
+
+/// A flat scene renders to the image convolved with the PSF of exactly its depth, for a small
+/// kernel (direct convolution) and a wide one (FFT).
+#[test]
+fn flat_scene_equals_the_image_convolved_with_its_psf() {
+    let (w, h) = (90, 70);
+    let img = textured(w, h, 11);
+    for (d, a) in [(2.0, 1.9), (2.0, 0.5)] {
+        let depth = DepthMap::uniform(w, h, d as f32).unwrap();
+        let planes_d = plan_planes(&depth, default_spacing_d(PUPIL_MM));
+        assert_eq!(planes_d, vec![d]);
+        let planes = defocus_planes(&planes_d, PUPIL_MM, a, ARCMIN);
+        let PlanePsf::Mono(psf) = &planes[0].psf else {
+            unreachable!()
+        };
+        let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+        let r = psf.center();
+        let mut worst: f64 = 0.0;
+        for c in 0..3 {
+            for row in r..h - r {
+                for col in r..w - r {
+                    let want = convolve_at(img.channel(c), w, h, psf, row, col);
+                    let got = out.image.channel(c)[row * w + col] as f64;
+                    worst = worst.max((got - want).abs());
+                }
+            }
+        }
+        eprintln!("flat scene, PSF {} px: max error {worst:.2e}", psf.size());
+        assert!(worst < 1e-4, "kernel {} px: {worst}", psf.size());
+        // The frame's edges are extended, not darkened: the edge-replicated reference holds there too.
+        let edge = convolve_at(img.channel(1), w, h, psf, 0, 0);
+        assert!((out.image.channel(1)[0] as f64 - edge).abs() < 1e-4);
+    }
+}
+
+/// Depth running down the image from 0 D to 2 D (41 planes at 6 mm), eye focused at 1 D so
+/// blur grows both ways: a uniform plane stays uniform, edges included, before and after
+/// normalisation.
+#[test]
+fn tilted_uniform_plane_has_no_seams() {
+    let (w, h) = (120, 160);
+    let rgb = [0.6f32, 0.3, 0.1];
+    let img = LinearImage::uniform(w, h, ARCMIN, rgb).unwrap();
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| 2.0 * (i / w) as f32 / (h - 1) as f32)
+        .collect();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    let planes_d = plan_planes(&depth, default_spacing_d(PUPIL_MM));
+    assert!(planes_d.len() >= 10, "{}", planes_d.len());
+    for rgb_psf in [false, true] {
+        let planes: Vec<DepthPlane> = planes_d
+            .iter()
+            .map(|&d| {
+                let mono = defocus_disk(PUPIL_MM, d, 1.0, ARCMIN);
+                let psf = if rgb_psf {
+                    // Chromatic defocus: red focused 0.4 D nearer, blue 0.6 D farther.
+                    PlanePsf::Rgb(Box::new([
+                        defocus_disk(PUPIL_MM, d, 1.4, ARCMIN),
+                        mono,
+                        defocus_disk(PUPIL_MM, d, 0.4, ARCMIN),
+                    ]))
+                } else {
+                    PlanePsf::Mono(mono)
+                };
+                DepthPlane { diopters: d, psf }
+            })
+            .collect();
+        let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+        let dev = max_dev_from(&out.image, rgb);
+        let (lo, hi) = coverage_range(&out.coverage);
+        eprintln!(
+            "tilted plane, {} planes, rgb {rgb_psf}: colour dev {dev:.2e}, coverage {lo:.5}..{hi:.5}",
+            planes.len()
+        );
+        assert!(dev < 0.005, "{dev}");
+        assert!(lo > 0.995 && hi < 1.005, "{lo} {hi}");
+    }
+}
+
+/// With identity PSFs the layers must add back up to the input exactly, whatever the depth
+/// (occlusions, slopes, holes in layers).
+#[test]
+fn identity_psfs_give_back_the_image() {
+    let (w, h) = (64, 48);
+    let img = textured(w, h, 5);
+    let depth: Vec<f32> = pseudo_random(w * h, 9).iter().map(|v| 3.0 * v).collect();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    let planes: Vec<DepthPlane> = plan_planes(&depth, 0.1)
+        .into_iter()
+        .map(|d| DepthPlane {
+            diopters: d,
+            psf: PlanePsf::Mono(optics::Psf::delta(1, ARCMIN).unwrap()),
+        })
+        .collect();
+    let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+    for c in 0..3 {
+        for (a, b) in out.image.channel(c).iter().zip(img.channel(c)) {
+            assert!((a - b).abs() < 1e-5, "{a} {b}");
+        }
+    }
+}
+
+/// A bar at 3 D in front of a wall at 0.5 D.
+fn bar_scene(w: usize, h: usize, bar: [f32; 3], wall: [f32; 3]) -> (LinearImage, DepthMap) {
+    let (x0, x1) = (w / 2 - 10, w / 2 + 10);
+    let on_bar = |i: usize| (x0..x1).contains(&(i % w));
+    let channels = [0, 1, 2].map(|c| {
+        (0..w * h)
+            .map(|i| if on_bar(i) { bar[c] } else { wall[c] })
+            .collect()
+    });
+    let depth = (0..w * h)
+        .map(|i| if on_bar(i) { 3.0 } else { 0.5 })
+        .collect();
+    (
+        LinearImage::new(w, h, ARCMIN, channels).unwrap(),
+        DepthMap::from_diopters(w, h, depth).unwrap(),
+    )
+}
+
+/// Eye focused on a sharp near bar: the blurred far wall around it keeps its colour and full
+/// coverage (no dark halo); without filling the hidden part the coverage would drop.
+#[test]
+fn sharp_near_bar_leaves_no_dark_halo_on_the_far_wall() {
+    let (w, h) = (200, 60);
+    let (bar, wall) = ([0.9f32, 0.9, 0.9], [0.2f32, 0.4, 0.6]);
+    let (img, depth) = bar_scene(w, h, bar, wall);
+    let planes = defocus_planes(&plan_planes(&depth, 0.05), PUPIL_MM, 3.0, ARCMIN);
+    assert_eq!(planes.len(), 2);
+    let run = |fill_hidden| {
+        let s = RenderSettings {
+            fill_hidden,
+            ..RenderSettings::default()
+        };
+        render(&img, &depth, &planes, &s, &quiet).unwrap()
+    };
+    let out = run(true);
+    let mut worst: f64 = 0.0;
+    for i in 0..w * h {
+        if !(w / 2 - 10..w / 2 + 10).contains(&(i % w)) {
+            for (c, &v) in wall.iter().enumerate() {
+                worst = worst.max(((out.image.channel(c)[i] - v) / v).abs() as f64);
+            }
+        }
+    }
+    let (lo, _) = coverage_range(&out.coverage);
+    let (lo_unfilled, _) = coverage_range(&run(false).coverage);
+    eprintln!(
+        "halo: wall colour dev {worst:.2e}, coverage min {lo:.5} (unfilled {lo_unfilled:.3})"
+    );
+    assert!(worst < 0.005, "{worst}");
+    assert!(lo > 0.995, "{lo}");
+    assert!(
+        lo_unfilled < 0.9,
+        "the test must see the halo when filling is off"
+    );
+}
+
+/// Eye focused on the far wall: the blurred near bar's edge is partly transparent, and the
+/// wall's colour (hidden behind the bar in the picture) must show there, as the pupil sees
+/// around the bar: out = K*bar_alpha * bar + (1 - K*bar_alpha) * wall.
+#[test]
+fn blurred_near_bar_shows_the_wall_behind_its_edges() {
+    let (w, h) = (200, 60);
+    let (bar, wall) = ([0.9f32, 0.1, 0.1], [0.1f32, 0.1, 0.9]);
+    let (img, depth) = bar_scene(w, h, bar, wall);
+    let planes = defocus_planes(&plan_planes(&depth, 0.05), PUPIL_MM, 0.5, ARCMIN);
+    let PlanePsf::Mono(bar_psf) = &planes[1].psf else {
+        unreachable!()
+    };
+    // Full resolution: this checks the occlusion physics; reduction is checked on its own below.
+    let full = RenderSettings {
+        reduce_tolerance: 0.0,
+        ..RenderSettings::default()
+    };
+    let out = render(&img, &depth, &planes, &full, &quiet).unwrap();
+    let bar_mask: Vec<f32> = (0..w * h)
+        .map(|i| f32::from((w / 2 - 10..w / 2 + 10).contains(&(i % w))))
+        .collect();
+    let row = h / 2;
+    let mut worst: f64 = 0.0;
+    for col in 0..w {
+        let a = convolve_at(&bar_mask, w, h, bar_psf, row, col);
+        for c in 0..3 {
+            let want = a * bar[c] as f64 + (1.0 - a) * wall[c] as f64;
+            worst = worst.max((out.image.channel(c)[row * w + col] as f64 - want).abs());
+        }
+    }
+    eprintln!("blurred bar over wall: max error {worst:.2e}");
+    assert!(worst < 2e-3, "{worst}");
+}
+
+/// Reduced-resolution convolution of wide layers stays close to full resolution on texture.
+#[test]
+fn reduced_resolution_stays_close_to_full_resolution() {
+    let (w, h) = (120, 120);
+    let img = textured(w, h, 21);
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| 3.0 * (i / w) as f32 / (h - 1) as f32)
+        .collect();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    let planes = defocus_planes(&plan_planes(&depth, 0.1), PUPIL_MM, 0.0, ARCMIN);
+    let fast = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+    assert!(
+        fast.layers.iter().any(|l| l.reduce > 1),
+        "some layer is reduced"
+    );
+    let full = RenderSettings {
+        reduce_tolerance: 0.0,
+        ..RenderSettings::default()
+    };
+    let exact = render(&img, &depth, &planes, &full, &quiet).unwrap();
+    let worst = (0..3)
+        .flat_map(|c| {
+            fast.image
+                .channel(c)
+                .iter()
+                .zip(exact.image.channel(c))
+                .map(|(a, b)| (a - b).abs())
+        })
+        .fold(0.0f32, f32::max);
+    eprintln!("reduced vs full resolution: max error {worst:.2e}");
+    assert!(worst < 0.02, "{worst}");
+}
+
+/// A PSF sampled more finely than the image is resampled by area, so a half-arcmin Gaussian
+/// PSF and the same Gaussian at 1 arcmin give the same flat render.
+#[test]
+fn psf_sampling_is_matched_to_the_image() {
+    let (w, h) = (40, 40);
+    let img = textured(w, h, 3);
+    let depth = DepthMap::uniform(w, h, 1.0).unwrap();
+    let plane = |psf| {
+        vec![DepthPlane {
+            diopters: 1.0,
+            psf: PlanePsf::Mono(psf),
+        }]
+    };
+    let fine = render(
+        &img,
+        &depth,
+        &plane(gaussian(6.0, 0.0, 0.0, 0.5)),
+        &Default::default(),
+        &quiet,
+    )
+    .unwrap();
+    let coarse = render(
+        &img,
+        &depth,
+        &plane(gaussian(3.0, 0.0, 0.0, 1.0)),
+        &Default::default(),
+        &quiet,
+    )
+    .unwrap();
+    let worst = fine
+        .image
+        .channel(0)
+        .iter()
+        .zip(coarse.image.channel(0))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 5e-3, "{worst}");
+}
+
+#[test]
+fn bad_planes_and_sizes_are_errors() {
+    let img = LinearImage::uniform(4, 4, ARCMIN, [0.5; 3]).unwrap();
+    let depth = DepthMap::uniform(4, 3, 1.0).unwrap();
+    let planes = defocus_planes(&[1.0], PUPIL_MM, 1.0, ARCMIN);
+    let err = render(&img, &depth, &planes, &Default::default(), &quiet).unwrap_err();
+    assert!(err.to_string().contains("4 x 3"), "{err}");
+    let depth = DepthMap::uniform(4, 4, 1.0).unwrap();
+    let planes = defocus_planes(&[1.0, 0.5], PUPIL_MM, 1.0, ARCMIN);
+    assert!(render(&img, &depth, &planes, &Default::default(), &quiet).is_err());
+    assert!(render(&img, &depth, &[], &Default::default(), &quiet).is_err());
+}
