@@ -15,79 +15,95 @@ pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) 
         return;
     }
     let nf = fields.len();
-    // Level 0: premultiplied values and weights.
-    let mut levels: Vec<(usize, usize, Vec<f32>, Vec<f32>)> = Vec::new();
-    let mut vals = vec![0.0f32; nf * w * h];
-    for (f, field) in fields.iter().enumerate() {
-        for i in 0..w * h {
-            vals[i * nf + f] = field[i] * weight[i];
-        }
-    }
-    levels.push((w, h, vals, weight.to_vec()));
-    // Pull.
-    while {
-        let (lw, lh, _, _) = &levels[levels.len() - 1];
-        *lw > 1 || *lh > 1
-    } {
-        let (lw, lh, v, wt) = levels.last().expect("at least level 0");
-        let (cw, ch) = (lw.div_ceil(2), lh.div_ceil(2));
-        let mut cv = vec![0.0f32; nf * cw * ch];
+    // Level 0: premultiplied values (planar, one Vec per field) and weights.
+    let mut levels: Vec<Level> = vec![Level {
+        w,
+        h,
+        vals: fields
+            .iter()
+            .map(|f| f.iter().zip(weight).map(|(v, a)| v * a).collect())
+            .collect(),
+        weight: weight.to_vec(),
+    }];
+    // Pull: 2x2 sums, then weight capped at 1 (values stay premultiplied by the weight).
+    while levels.last().is_some_and(|l| l.w > 1 || l.h > 1) {
+        let fine = levels.last().expect("at least level 0");
+        let (cw, ch) = (fine.w.div_ceil(2), fine.h.div_ceil(2));
         let mut cwt = vec![0.0f32; cw * ch];
-        for y in 0..*lh {
-            for x in 0..*lw {
-                let (i, c) = (y * lw + x, (y / 2) * cw + x / 2);
-                cwt[c] += wt[i];
-                for f in 0..nf {
-                    cv[c * nf + f] += v[i * nf + f];
+        let mut cvals = vec![vec![0.0f32; cw * ch]; nf];
+        for y in 0..fine.h {
+            let (frow, crow) = (y * fine.w, (y / 2) * cw);
+            for x in 0..fine.w {
+                cwt[crow + x / 2] += fine.weight[frow + x];
+            }
+            for (cv, fv) in cvals.iter_mut().zip(&fine.vals) {
+                for x in 0..fine.w {
+                    cv[crow + x / 2] += fv[frow + x];
                 }
             }
         }
-        // Normalise to a weighted mean with weight min(1, sum): premultiplied by that weight.
-        for c in 0..cw * ch {
-            if cwt[c] > 0.0 {
-                let keep = cwt[c].min(1.0) / cwt[c];
-                for f in 0..nf {
-                    cv[c * nf + f] *= keep;
+        for (c, wt) in cwt.iter_mut().enumerate() {
+            if *wt > 1.0 {
+                let keep = 1.0 / *wt;
+                for cv in cvals.iter_mut() {
+                    cv[c] *= keep;
                 }
-                cwt[c] = cwt[c].min(1.0);
+                *wt = 1.0;
             }
         }
-        levels.push((cw, ch, cv, cwt));
+        levels.push(Level {
+            w: cw,
+            h: ch,
+            vals: cvals,
+            weight: cwt,
+        });
     }
-    // Push: colour (not premultiplied) of each level, from coarse to fine.
-    let (_, _, v, wt) = levels.last().expect("top level");
-    let mut colour: Vec<f32> = (0..nf)
-        .map(|f| v[f] / wt[0].max(f32::MIN_POSITIVE))
+    // Push: colour (not premultiplied) of each level from coarse to fine; a pixel of weight a
+    // keeps its own value and takes (1 - a) of the bilinearly upsampled coarser colour.
+    let top = levels.last().expect("top level");
+    let mut colour: Vec<Vec<f32>> = top
+        .vals
+        .iter()
+        .map(|v| vec![v[0] / top.weight[0].max(f32::MIN_POSITIVE)])
         .collect();
     for li in (0..levels.len() - 1).rev() {
-        let (lw, lh, v, wt) = &levels[li];
-        let (cw, ch) = (levels[li + 1].0, levels[li + 1].1);
-        let mut fine = vec![0.0f32; nf * lw * lh];
-        for y in 0..*lh {
-            // Fine pixel centre in coarse pixel coordinates.
+        let (lv, cw, ch) = (&levels[li], levels[li + 1].w, levels[li + 1].h);
+        let xt: Vec<(usize, usize, f32)> = (0..lv.w)
+            .map(|x| bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw))
+            .collect();
+        let mut fine = vec![vec![0.0f32; lv.w * lv.h]; nf];
+        for y in 0..lv.h {
             let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
-            for x in 0..*lw {
-                let (x0, x1, fx) = bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw);
-                let i = y * lw + x;
-                let a = wt[i];
-                for f in 0..nf {
-                    let at = |yy: usize, xx: usize| colour[(yy * cw + xx) * nf + f];
-                    let up = (1.0 - fy) * ((1.0 - fx) * at(y0, x0) + fx * at(y0, x1))
-                        + fy * ((1.0 - fx) * at(y1, x0) + fx * at(y1, x1));
-                    // v is premultiplied by a.
-                    fine[i * nf + f] = v[i * nf + f] + (1.0 - a) * up;
+            let wrow = &lv.weight[y * lv.w..][..lv.w];
+            for f in 0..nf {
+                let (r0, r1) = (&colour[f][y0 * cw..][..cw], &colour[f][y1 * cw..][..cw]);
+                let own = &lv.vals[f][y * lv.w..][..lv.w];
+                let out = &mut fine[f][y * lv.w..][..lv.w];
+                for x in 0..lv.w {
+                    let (x0, x1, fx) = xt[x];
+                    let top = r0[x0] + fx * (r0[x1] - r0[x0]);
+                    let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
+                    out[x] = own[x] + (1.0 - wrow[x]) * (top + fy * (bot - top));
                 }
             }
         }
         colour = fine;
     }
-    for (f, field) in fields.iter_mut().enumerate() {
-        for i in 0..w * h {
-            if weight[i] <= 0.0 {
-                field[i] = colour[i * nf + f];
+    for (field, filled) in fields.iter_mut().zip(&colour) {
+        for ((v, &a), &c) in field.iter_mut().zip(weight).zip(filled) {
+            if a <= 0.0 {
+                *v = c;
             }
         }
     }
+}
+
+/// One level of the pull-push pyramid.
+struct Level {
+    w: usize,
+    h: usize,
+    vals: Vec<Vec<f32>>,
+    weight: Vec<f32>,
 }
 
 /// The two neighbouring indices and the fraction between them for coordinate `u` on a grid of

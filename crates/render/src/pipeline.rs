@@ -66,6 +66,23 @@ pub struct RenderSettings {
     pub method: Method,
     /// Layers blurred at once, each on its own thread (default 0: twice the rayon threads).
     pub layers_in_flight: usize,
+    /// Convolve each layer only over its bounding box plus the kernel's reach (default true).
+    /// Off, every layer is convolved over the whole frame: the straightforward method that
+    /// benchmarks compare against.
+    pub crop: bool,
+}
+
+impl RenderSettings {
+    /// The straightforward method: whole-frame FFT convolution of every layer at full
+    /// resolution, same steps otherwise. For benchmarks and as a reference.
+    pub fn naive() -> RenderSettings {
+        RenderSettings {
+            reduce_tolerance: 0.0,
+            method: Method::Fft,
+            crop: false,
+            ..RenderSettings::default()
+        }
+    }
 }
 
 impl Default for RenderSettings {
@@ -76,6 +93,7 @@ impl Default for RenderSettings {
             min_coarse_px: 8,
             method: Method::Auto,
             layers_in_flight: 0,
+            crop: true,
         }
     }
 }
@@ -123,6 +141,7 @@ struct Context<'a> {
     reduce: Vec<usize>,
     convolver: Convolver,
     diopters: Vec<f64>,
+    crop: bool,
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
@@ -177,22 +196,28 @@ pub fn render(
         .map(|p| matches!(p.psf, PlanePsf::Mono(_)))
         .collect();
     let radius: Vec<usize> = kernels.iter().map(|k| k[0].radius()).collect();
-    // Largest kernel radius among the non-empty planes nearer than each plane.
-    let mut nearer_max = vec![0usize; planes.len()];
-    let mut run = 0;
-    for k in (0..planes.len()).rev() {
-        nearer_max[k] = run;
-        if boxes[k].is_some() {
-            run = run.max(radius[k]);
-        }
-    }
+    // Fill radius: this plane's kernel radius plus the largest radius of the nearer planes
+    // whose layers come within reach of this one (a near object elsewhere in the frame cannot
+    // uncover this layer).
     let fill_radius = (0..planes.len())
         .map(|k| {
-            if settings.fill_hidden {
-                radius[k] + nearer_max[k]
-            } else {
-                0
-            }
+            let Some(bk) = boxes[k].filter(|_| settings.fill_hidden) else {
+                return 0;
+            };
+            let nearer = (k + 1..planes.len())
+                .filter(|&j| {
+                    boxes[j].is_some_and(|bj| {
+                        let m = radius[k] + radius[j];
+                        bj.x0 < bk.x1 + m
+                            && bk.x0 < bj.x1 + m
+                            && bj.y0 < bk.y1 + m
+                            && bk.y0 < bj.y1 + m
+                    })
+                })
+                .map(|j| radius[j])
+                .max()
+                .unwrap_or(0);
+            radius[k] + nearer
         })
         .collect();
     let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
@@ -218,6 +243,7 @@ pub fn render(
         reduce,
         convolver: Convolver::new(settings.method),
         diopters,
+        crop: settings.crop,
     };
 
     let todo: Vec<usize> = (0..planes.len())
@@ -259,36 +285,50 @@ struct LayerFields {
 }
 
 impl LayerFields {
-    fn at(&self, f: usize, x: isize, y: isize) -> f32 {
-        let x = x.clamp(0, self.frame.0 as isize - 1) as usize;
-        let y = y.clamp(0, self.frame.1 as isize - 1) as usize;
-        let r = &self.region;
-        if x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1 {
-            return 0.0;
+    /// For each of `n` output positions from `start` (in blocks of `f` frame pixels), the
+    /// region-relative indices of its `f` frame pixels along one axis (frame edge replicated;
+    /// `None` outside the region).
+    fn taps(
+        start: isize,
+        n: usize,
+        f: usize,
+        frame: usize,
+        r0: usize,
+        r1: usize,
+    ) -> Vec<Option<usize>> {
+        let mut out = Vec::with_capacity(n * f);
+        for i in 0..n as isize {
+            for d in 0..f as isize {
+                let p = ((start + i) * f as isize + d).clamp(0, frame as isize - 1) as usize;
+                out.push((r0..r1).contains(&p).then(|| p - r0));
+            }
         }
-        self.fields[f][(y - r.y0) * r.width() + (x - r.x0)]
+        out
     }
 
     /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
     /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
     /// `f > 1` coordinates are in units of blocks.
     fn extract(&self, x0: isize, y0: isize, w: usize, h: usize, f: usize) -> [Vec<f32>; 4] {
+        let r = &self.region;
+        let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
+        let yt = Self::taps(y0, h, f, self.frame.1, r.y0, r.y1);
         let norm = 1.0 / (f * f) as f32;
+        let rw = r.width();
         std::array::from_fn(|fi| {
+            let src = &self.fields[fi];
             let mut out = vec![0.0f32; w * h];
-            out.par_chunks_mut(w).enumerate().for_each(|(ry, line)| {
-                for (rx, v) in line.iter_mut().enumerate() {
-                    let (bx, by) = (
-                        (x0 + rx as isize) * f as isize,
-                        (y0 + ry as isize) * f as isize,
-                    );
-                    let mut s = 0.0;
-                    for dy in 0..f as isize {
-                        for dx in 0..f as isize {
-                            s += self.at(fi, bx + dx, by + dy);
+            out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
+                for ty in yt[oy * f..][..f].iter().flatten() {
+                    let row = &src[ty * rw..][..rw];
+                    for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
+                        for t in tx.iter().flatten() {
+                            *v += row[*t];
                         }
                     }
-                    *v = s * norm;
+                }
+                if f > 1 {
+                    line.iter_mut().for_each(|v| *v *= norm);
                 }
             });
             out
@@ -302,7 +342,16 @@ impl Context<'_> {
         let (w, h) = (self.image.width(), self.image.height());
         let vis_box = self.boxes[k].expect("only non-empty layers are blurred");
         let fr = self.fill_radius[k];
-        let region = vis_box.grown_clipped(fr, w, h);
+        let region = if self.crop {
+            vis_box.grown_clipped(fr, w, h)
+        } else {
+            Rect {
+                x0: 0,
+                x1: w,
+                y0: 0,
+                y1: h,
+            }
+        };
         let (rw, rh) = (region.width(), region.height());
         let mut alpha = vec![0.0f32; rw * rh];
         let mut known = vec![0.0f32; rw * rh];
@@ -335,12 +384,39 @@ impl Context<'_> {
                 }
             }
         }
-        let [c0, c1, c2] = colour;
-        let pre = [c0, c1, c2].map(|c| c.iter().zip(&alpha).map(|(v, a)| v * a).collect());
-        let [p0, p1, p2]: [Vec<f32>; 3] = pre;
+        // Shrink to the pixels that carry opacity (the fill reaches only the hidden side).
+        let (mut sx0, mut sx1, mut sy0, mut sy1) = (rw, 0, rh, 0);
+        for (j, &a) in alpha.iter().enumerate() {
+            if a > 0.0 {
+                let (y, x) = (j / rw, j % rw);
+                (sx0, sx1, sy0, sy1) = (sx0.min(x), sx1.max(x + 1), sy0.min(y), sy1.max(y + 1));
+            }
+        }
+        if !self.crop || sx0 >= sx1 {
+            (sx0, sx1, sy0, sy1) = (0, rw, 0, rh);
+        }
+        let shrunk = Rect {
+            x0: region.x0 + sx0,
+            x1: region.x0 + sx1,
+            y0: region.y0 + sy0,
+            y1: region.y0 + sy1,
+        };
+        let (sw, sh) = (shrunk.width(), shrunk.height());
+        let cut = |v: &[f32]| -> Vec<f32> {
+            let mut out = Vec::with_capacity(sw * sh);
+            for y in sy0..sy1 {
+                out.extend_from_slice(&v[y * rw + sx0..][..sw]);
+            }
+            out
+        };
+        let pre: [Vec<f32>; 3] = std::array::from_fn(|c| {
+            let p: Vec<f32> = colour[c].iter().zip(&alpha).map(|(v, a)| v * a).collect();
+            cut(&p)
+        });
+        let [p0, p1, p2] = pre;
         LayerFields {
-            region,
-            fields: [p0, p1, p2, alpha],
+            region: shrunk,
+            fields: [p0, p1, p2, cut(&alpha)],
             frame: (w, h),
         }
     }
