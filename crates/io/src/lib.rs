@@ -4,5 +4,6 @@
 //! temporary file and renames it, so a failure never leaves a half-written output.
 
 pub mod atomic;
+pub mod npy;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};
