@@ -4,5 +4,8 @@
 //! temporary file and renames it, so a failure never leaves a half-written output.
 
 pub mod atomic;
+pub mod eye_file;
+pub mod slopes;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};
+pub use eye_file::{resolve_eye, resolve_eye_with, EyeFileError};

@@ -4,7 +4,9 @@
 //! arcmin) and leaves pixels and files to `vsi-render` and `vsi-io`.
 
 pub mod eye;
+pub mod presets;
 pub mod psf;
+pub mod refraction;
 pub mod wavefront;
 pub mod zernike;
 

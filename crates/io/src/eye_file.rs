@@ -1,0 +1,629 @@
+//! Eye files: JSON, TOML and two-column CSV readers, a JSON writer, and preset lookup.
+//!
+//! An eye file (JSON or TOML) holds
+//! - `pupil_diameter_mm` (number > 0) and `wavelength_nm` (number > 0), required;
+//! - `zernike_um`, required: an array `[c0, c1, ...]` or an object keyed by the index,
+//!   `{"4": 1.2}`, coefficients in um;
+//! - `ordering`, optional: `"ansi"` (default; arrays start at j = 0, piston) or `"noll"`
+//!   (arrays start at Noll j = 1, piston; keys are Noll indices). Noll is converted to ANSI on
+//!   read, so everything downstream sees ANSI;
+//! - `eye` (`"OD"` or `"OS"`), `name`, `source` and `notes` (strings), optional.
+//!
+//! Any other field is refused, so that a misspelt key is not silently ignored. A CSV eye file
+//! has lines `j,c_um` (an optional header `j,c_um`, `#` comments) and takes its pupil and
+//! wavelength from the caller. Every error names the file, the field and the value.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use optics::presets::{self, PRESETS};
+use optics::zernike::{term_count, Mode, Ordering, MAX_RADIAL_ORDER};
+use optics::{Eye, Side, Wavefront};
+
+use crate::atomic::{write_atomic, WriteError};
+
+/// Fields an eye file may hold.
+const FIELDS: &[&str] = &[
+    "pupil_diameter_mm",
+    "wavelength_nm",
+    "zernike_um",
+    "ordering",
+    "eye",
+    "name",
+    "source",
+    "notes",
+];
+
+/// An eye that cannot be read, found or written.
+#[derive(Debug, thiserror::Error)]
+pub enum EyeFileError {
+    /// The file cannot be opened or read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid JSON or TOML.
+    #[error("{}: not valid {format}: {message}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// "JSON" or "TOML".
+        format: &'static str,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A field is missing, of the wrong type, or out of range.
+    #[error("{}: field `{field}`: {problem}", path.display())]
+    Field {
+        /// The file.
+        path: PathBuf,
+        /// The field, e.g. `pupil_diameter_mm` or `zernike_um.4`.
+        field: String,
+        /// What is wrong, quoting the value.
+        problem: String,
+    },
+    /// A CSV line that cannot be used.
+    #[error("{}: line {line}, column `{column}`: {problem}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// Column name.
+        column: String,
+        /// What is wrong, quoting the value.
+        problem: String,
+    },
+    /// A CSV file without any data rows.
+    #[error("{}: no data rows", path.display())]
+    EmptyCsv {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A CSV eye file was given where no pupil and wavelength are known.
+    #[error("{}: a CSV eye file needs the pupil diameter and wavelength given with it", path.display())]
+    CsvNeedsPupil {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A file whose extension is not .json, .toml or .csv.
+    #[error("{}: unknown eye file type (expected .json, .toml or .csv)", path.display())]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A path that does not exist.
+    #[error("{}: no such eye file (and not a preset name; presets: {})", path.display(), preset_list())]
+    NotFound {
+        /// The path.
+        path: PathBuf,
+    },
+    /// A name that is neither a preset nor a file.
+    #[error(
+        "unknown eye preset `{name}` (did you mean `{suggestion}`? presets: {})",
+        preset_list()
+    )]
+    UnknownPreset {
+        /// What was asked for.
+        name: String,
+        /// The nearest preset name.
+        suggestion: &'static str,
+    },
+    /// Writing an eye file failed.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+fn preset_list() -> String {
+    presets::preset_names().collect::<Vec<_>>().join(", ")
+}
+
+/// Pupil, wavelength and ordering for a CSV eye file, which holds only coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CsvEyeParams {
+    /// Pupil diameter in mm over which the coefficients hold.
+    pub pupil_diameter_mm: f64,
+    /// Wavelength in nm.
+    pub wavelength_nm: f64,
+    /// Index ordering of the `j` column.
+    pub ordering: Ordering,
+}
+
+/// An eye from a preset name or a `.json` / `.toml` file path. An exact preset name wins
+/// over a file of the same name (write `./normal` for the file). A CSV path is refused with
+/// [`EyeFileError::CsvNeedsPupil`]: use [`resolve_eye_with`] for those.
+pub fn resolve_eye(spec: &str) -> Result<Eye, EyeFileError> {
+    resolve_eye_with(spec, None)
+}
+
+/// [`resolve_eye`], reading a `.csv` path with `csv` (pupil, wavelength, ordering) when given.
+pub fn resolve_eye_with(spec: &str, csv: Option<CsvEyeParams>) -> Result<Eye, EyeFileError> {
+    if let Some(p) = presets::preset(spec) {
+        return Ok(p.eye());
+    }
+    let path = Path::new(spec);
+    if path.is_file() {
+        return if extension(path).as_deref() == Some("csv") {
+            match csv {
+                Some(params) => read_eye_csv(path, params),
+                None => Err(EyeFileError::CsvNeedsPupil {
+                    path: path.to_path_buf(),
+                }),
+            }
+        } else {
+            read_eye_file(path)
+        };
+    }
+    let looks_like_path = spec.contains(['/', '\\', '.']);
+    if looks_like_path || path.exists() {
+        return Err(EyeFileError::NotFound {
+            path: path.to_path_buf(),
+        });
+    }
+    Err(EyeFileError::UnknownPreset {
+        name: spec.to_string(),
+        suggestion: nearest_preset(spec),
+    })
+}
+
+/// The preset name closest to `name` (edit distance, case-insensitive).
+pub fn nearest_preset(name: &str) -> &'static str {
+    let names: Vec<&'static str> = PRESETS.iter().map(|p| p.name).collect();
+    nearest(name, &names)
+}
+
+/// The candidate closest to `name`: those sharing its first three letters first, then by
+/// edit distance (so `pupil_mm` suggests `pupil_diameter_mm`, not the shorter `zernike_um`).
+fn nearest(name: &str, candidates: &[&'static str]) -> &'static str {
+    let lower = name.to_lowercase();
+    let prefix: String = lower.chars().take(3).collect();
+    candidates
+        .iter()
+        .copied()
+        .min_by_key(|c| (!c.starts_with(&prefix), levenshtein(&lower, c)))
+        .expect("candidates are not empty")
+}
+
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (k, &cb) in b.iter().enumerate() {
+            let here = row[k + 1];
+            row[k + 1] = (prev + usize::from(ca != cb)).min(row[k] + 1).min(here + 1);
+            prev = here;
+        }
+    }
+    row[b.len()]
+}
+
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+}
+
+/// A JSON (`.json`) or TOML (`.toml`) eye file.
+pub fn read_eye_file(path: &Path) -> Result<Eye, EyeFileError> {
+    let format = match extension(path).as_deref() {
+        Some("json") => "JSON",
+        Some("toml") => "TOML",
+        _ => {
+            return Err(EyeFileError::UnknownFormat {
+                path: path.to_path_buf(),
+            })
+        }
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| EyeFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if format == "JSON" {
+        parse_eye_json(&text, path)
+    } else {
+        parse_eye_toml(&text, path)
+    }
+}
+
+/// An eye from JSON text; `path` names the source in errors.
+pub fn parse_eye_json(text: &str, path: &Path) -> Result<Eye, EyeFileError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| EyeFileError::Syntax {
+            path: path.to_path_buf(),
+            format: "JSON",
+            message: e.to_string(),
+        })?;
+    Reader { path }.eye(&Raw::from_json(&value))
+}
+
+/// An eye from TOML text; `path` names the source in errors.
+pub fn parse_eye_toml(text: &str, path: &Path) -> Result<Eye, EyeFileError> {
+    let value: toml::Table = toml::from_str(text).map_err(|e| EyeFileError::Syntax {
+        path: path.to_path_buf(),
+        format: "TOML",
+        message: e.message().to_string(),
+    })?;
+    Reader { path }.eye(&Raw::from_toml(&toml::Value::Table(value)))
+}
+
+/// A parsed JSON or TOML value, reduced to what an eye file can hold.
+#[derive(Debug, Clone)]
+enum Raw {
+    Number(f64),
+    Text(String),
+    List(Vec<Raw>),
+    Table(BTreeMap<String, Raw>),
+    Other(&'static str),
+}
+
+impl Raw {
+    fn from_json(v: &serde_json::Value) -> Raw {
+        use serde_json::Value as V;
+        match v {
+            V::Number(n) => n.as_f64().map_or(Raw::Other("number"), Raw::Number),
+            V::String(s) => Raw::Text(s.clone()),
+            V::Array(a) => Raw::List(a.iter().map(Raw::from_json).collect()),
+            V::Object(o) => Raw::Table(
+                o.iter()
+                    .map(|(k, v)| (k.clone(), Raw::from_json(v)))
+                    .collect(),
+            ),
+            V::Bool(_) => Raw::Other("a boolean"),
+            V::Null => Raw::Other("null"),
+        }
+    }
+
+    fn from_toml(v: &toml::Value) -> Raw {
+        use toml::Value as V;
+        match v {
+            V::Integer(i) => Raw::Number(*i as f64),
+            V::Float(f) => Raw::Number(*f),
+            V::String(s) => Raw::Text(s.clone()),
+            V::Array(a) => Raw::List(a.iter().map(Raw::from_toml).collect()),
+            V::Table(t) => Raw::Table(
+                t.iter()
+                    .map(|(k, v)| (k.clone(), Raw::from_toml(v)))
+                    .collect(),
+            ),
+            V::Boolean(_) => Raw::Other("a boolean"),
+            V::Datetime(_) => Raw::Other("a date"),
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Raw::Number(x) => format!("{x}"),
+            Raw::Text(s) => format!("the text {s:?}"),
+            Raw::List(_) => "an array".into(),
+            Raw::Table(_) => "an object".into(),
+            Raw::Other(what) => (*what).into(),
+        }
+    }
+}
+
+struct Reader<'a> {
+    path: &'a Path,
+}
+
+impl Reader<'_> {
+    fn field(&self, field: impl Into<String>, problem: impl Into<String>) -> EyeFileError {
+        EyeFileError::Field {
+            path: self.path.to_path_buf(),
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+
+    fn positive(
+        &self,
+        table: &BTreeMap<String, Raw>,
+        key: &str,
+        unit: &str,
+    ) -> Result<f64, EyeFileError> {
+        match table.get(key) {
+            None => Err(self.field(key, "missing (required)")),
+            Some(Raw::Number(x)) if x.is_finite() && *x > 0.0 => Ok(*x),
+            Some(v) => Err(self.field(
+                key,
+                format!(
+                    "must be a positive finite number of {unit}, got {}",
+                    v.describe()
+                ),
+            )),
+        }
+    }
+
+    fn text(
+        &self,
+        table: &BTreeMap<String, Raw>,
+        key: &str,
+    ) -> Result<Option<String>, EyeFileError> {
+        match table.get(key) {
+            None => Ok(None),
+            Some(Raw::Text(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(self.field(key, format!("must be text, got {}", v.describe()))),
+        }
+    }
+
+    fn coefficient(&self, field: String, v: &Raw) -> Result<f64, EyeFileError> {
+        match v {
+            Raw::Number(x) if x.is_finite() => Ok(*x),
+            v => Err(self.field(
+                field,
+                format!("must be a finite number of um, got {}", v.describe()),
+            )),
+        }
+    }
+
+    fn eye(&self, root: &Raw) -> Result<Eye, EyeFileError> {
+        let Raw::Table(table) = root else {
+            return Err(self.field(
+                "(top level)",
+                format!("must be an object, got {}", root.describe()),
+            ));
+        };
+        if let Some(unknown) = table.keys().find(|k| !FIELDS.contains(&k.as_str())) {
+            let near = nearest(unknown, FIELDS);
+            return Err(self.field(
+                unknown.clone(),
+                format!(
+                    "unknown field (did you mean `{near}`? fields: {})",
+                    FIELDS.join(", ")
+                ),
+            ));
+        }
+        let pupil = self.positive(table, "pupil_diameter_mm", "mm")?;
+        let wavelength = self.positive(table, "wavelength_nm", "nm")?;
+        let ordering = match self.text(table, "ordering")? {
+            None => Ordering::Ansi,
+            Some(s) => match s.to_ascii_lowercase().as_str() {
+                "ansi" | "osa" => Ordering::Ansi,
+                "noll" => Ordering::Noll,
+                _ => {
+                    return Err(self.field(
+                        "ordering",
+                        format!("unknown ordering {s:?} (expected \"ansi\" or \"noll\")"),
+                    ))
+                }
+            },
+        };
+        let side = match self.text(table, "eye")? {
+            None => None,
+            Some(s) => match s.to_ascii_uppercase().as_str() {
+                "OD" => Some(Side::OD),
+                "OS" => Some(Side::OS),
+                _ => return Err(self.field("eye", format!("must be \"OD\" or \"OS\", got {s:?}"))),
+            },
+        };
+        let name = self.text(table, "name")?;
+        let source = self.text(table, "source")?;
+        self.text(table, "notes")?;
+        let pairs = self.zernike_pairs(table, ordering)?;
+        let coefficients = to_ansi(pairs, ordering, |field, problem| self.field(field, problem))?;
+        let wavefront = Wavefront::new(coefficients, pupil, wavelength)
+            .map_err(|e| self.field("zernike_um", e.to_string()))?;
+        Ok(Eye {
+            name: name.unwrap_or_else(|| default_name(self.path)),
+            source: source.or_else(|| Some(self.path.display().to_string())),
+            side,
+            wavefront,
+        })
+    }
+
+    /// `(index in the file's ordering, coefficient, field name)` triples.
+    fn zernike_pairs(
+        &self,
+        table: &BTreeMap<String, Raw>,
+        ordering: Ordering,
+    ) -> Result<Vec<(usize, f64, String)>, EyeFileError> {
+        let first = first_index(ordering);
+        match table.get("zernike_um") {
+            None => Err(self.field("zernike_um", "missing (required)")),
+            Some(Raw::List(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    let field = format!("zernike_um[{k}]");
+                    Ok((k + first, self.coefficient(field.clone(), v)?, field))
+                })
+                .collect(),
+            Some(Raw::Table(map)) => map
+                .iter()
+                .map(|(key, v)| {
+                    let field = format!("zernike_um.{key}");
+                    let j: usize = key.trim().parse().map_err(|_| {
+                        self.field(
+                            field.clone(),
+                            format!("key {key:?} is not a whole-number index j"),
+                        )
+                    })?;
+                    Ok((j, self.coefficient(field.clone(), v)?, field))
+                })
+                .collect(),
+            Some(v) => Err(self.field(
+                "zernike_um",
+                format!(
+                    "must be an array or an object keyed by j, got {}",
+                    v.describe()
+                ),
+            )),
+        }
+    }
+}
+
+fn first_index(ordering: Ordering) -> usize {
+    match ordering {
+        Ordering::Ansi => 0,
+        _ => 1,
+    }
+}
+
+fn default_name(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "eye".into())
+}
+
+/// ANSI coefficients from `(index, value, field)` in `ordering`; `err` builds the error for
+/// an index out of range or repeated.
+fn to_ansi(
+    pairs: Vec<(usize, f64, String)>,
+    ordering: Ordering,
+    err: impl Fn(String, String) -> EyeFileError,
+) -> Result<Vec<f64>, EyeFileError> {
+    let limit = term_count(MAX_RADIAL_ORDER);
+    let first = first_index(ordering);
+    let mut out: Vec<Option<(f64, String)>> = Vec::new();
+    for (j, value, field) in pairs {
+        let range = || {
+            format!(
+                "index j = {j} is out of range for {ordering} ordering ({first} to {}, radial order <= {MAX_RADIAL_ORDER})",
+                limit - 1 + first
+            )
+        };
+        let mode = Mode::from_index(j, ordering).map_err(|_| err(field.clone(), range()))?;
+        let ansi = mode.ansi();
+        if ansi >= limit {
+            return Err(err(field, range()));
+        }
+        if out.len() <= ansi {
+            out.resize(ansi + 1, None);
+        }
+        if let Some((_, earlier)) = &out[ansi] {
+            return Err(err(
+                field,
+                format!("index j = {j} ({mode}) repeats `{earlier}`"),
+            ));
+        }
+        out[ansi] = Some((value, field));
+    }
+    Ok(out.into_iter().map(|c| c.map_or(0.0, |(v, _)| v)).collect())
+}
+
+/// A two-column CSV eye file `j,c_um` (coefficients in um, `j` in `params.ordering`), with an
+/// optional `j,c_um` header and `#` comment lines.
+pub fn read_eye_csv(path: &Path, params: CsvEyeParams) -> Result<Eye, EyeFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| EyeFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_eye_csv(&text, path, params)
+}
+
+/// [`read_eye_csv`] on text already read.
+pub fn parse_eye_csv(text: &str, path: &Path, params: CsvEyeParams) -> Result<Eye, EyeFileError> {
+    let csv_err = |line: usize, column: &str, problem: String| EyeFileError::Csv {
+        path: path.to_path_buf(),
+        line,
+        column: column.to_string(),
+        problem,
+    };
+    let mut pairs = Vec::new();
+    for (row, (line, cells)) in crate::slopes::csv_rows(text).enumerate() {
+        if row == 0 && cells.iter().any(|c| c.parse::<f64>().is_err()) {
+            // A header: it must name exactly the two columns.
+            let names: Vec<String> = cells.iter().map(|c| c.to_ascii_lowercase()).collect();
+            if names != ["j", "c_um"] {
+                return Err(csv_err(
+                    line,
+                    "header",
+                    format!("expected columns `j,c_um`, got `{}`", cells.join(",")),
+                ));
+            }
+            continue;
+        }
+        if cells.len() != 2 {
+            return Err(csv_err(
+                line,
+                "j,c_um",
+                format!(
+                    "expected 2 columns, got {} (`{}`)",
+                    cells.len(),
+                    cells.join(",")
+                ),
+            ));
+        }
+        let j: usize = cells[0].parse().map_err(|_| {
+            csv_err(
+                line,
+                "j",
+                format!("{:?} is not a whole-number index", cells[0]),
+            )
+        })?;
+        let c: f64 = cells[1]
+            .parse()
+            .ok()
+            .filter(|c: &f64| c.is_finite())
+            .ok_or_else(|| {
+                csv_err(
+                    line,
+                    "c_um",
+                    format!("{:?} is not a finite number", cells[1]),
+                )
+            })?;
+        pairs.push((j, c, format!("line {line}")));
+    }
+    if pairs.is_empty() {
+        return Err(EyeFileError::EmptyCsv {
+            path: path.to_path_buf(),
+        });
+    }
+    let coefficients = to_ansi(pairs, params.ordering, |field, problem| {
+        let line = field.trim_start_matches("line ").parse().unwrap_or(0);
+        csv_err(line, "j", problem)
+    })?;
+    let wavefront = Wavefront::new(coefficients, params.pupil_diameter_mm, params.wavelength_nm)
+        .map_err(|e| EyeFileError::Field {
+            path: path.to_path_buf(),
+            field: "pupil/wavelength".into(),
+            problem: e.to_string(),
+        })?;
+    Ok(Eye {
+        name: default_name(path),
+        source: Some(path.display().to_string()),
+        side: None,
+        wavefront,
+    })
+}
+
+/// The eye as JSON text in the eye file format (ANSI ordering, coefficient array from j = 0).
+pub fn eye_to_json(eye: &Eye) -> String {
+    let mut obj = serde_json::Map::new();
+    obj.insert("name".into(), eye.name.clone().into());
+    if let Some(s) = &eye.source {
+        obj.insert("source".into(), s.clone().into());
+    }
+    if let Some(side) = eye.side {
+        let s = match side {
+            Side::OD => "OD",
+            Side::OS => "OS",
+        };
+        obj.insert("eye".into(), s.into());
+    }
+    let w = &eye.wavefront;
+    obj.insert("pupil_diameter_mm".into(), w.pupil_diameter_mm().into());
+    obj.insert("wavelength_nm".into(), w.wavelength_nm().into());
+    obj.insert("ordering".into(), "ansi".into());
+    obj.insert("zernike_um".into(), w.coefficients_um().to_vec().into());
+    let mut text = serde_json::to_string_pretty(&serde_json::Value::Object(obj))
+        .expect("finite numbers serialise");
+    text.push('\n');
+    text
+}
+
+/// Writes the eye as a JSON eye file, atomically (nothing is left at `path` on failure).
+pub fn write_eye_json(path: &Path, eye: &Eye) -> Result<(), EyeFileError> {
+    let text = eye_to_json(eye);
+    write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+#[path = "eye_file_tests.rs"]
+mod tests;
