@@ -4,8 +4,10 @@
 //! arcmin) and leaves pixels and files to `vsi-render` and `vsi-io`.
 
 pub mod eye;
+pub mod fit;
 pub mod presets;
 pub mod psf;
+pub mod pupil;
 pub mod refraction;
 pub mod wavefront;
 pub mod zernike;
