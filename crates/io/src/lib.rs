@@ -4,7 +4,9 @@
 //! temporary file and renames it, so a failure never leaves a half-written output.
 
 pub mod atomic;
+pub mod depth_file;
 pub mod eye_file;
+pub mod image_file;
 pub mod npy;
 pub mod slopes;
 
