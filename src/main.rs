@@ -18,12 +18,17 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Eyes: list presets, describe, fit Shack-Hartmann slopes, convert prescriptions.
+    #[command(subcommand)]
+    Eye(cmd::eye::EyeCommand),
+}
 
-#[allow(unreachable_code, unused_variables)] // until the first subcommand lands
 fn main() {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Eye(c) => cmd::eye::run(c),
+    };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));
         std::process::exit(exit::code(&err));
