@@ -478,3 +478,70 @@ fn an_unwritable_output_is_a_failure_not_bad_input() {
         .code(1)
         .stderr(predicate::str::contains("rx.json"));
 }
+
+/// The code blocks of README.md between `heading` and the next `## ` heading.
+fn readme_blocks(heading: &str) -> Vec<(String, String)> {
+    let readme = fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme
+        .find(heading)
+        .unwrap_or_else(|| panic!("README lacks {heading}"));
+    let section = &readme[start + heading.len()..];
+    let section = &section[..section.find("\n## ").unwrap_or(section.len())];
+    let mut blocks = Vec::new();
+    let mut rest = section;
+    while let Some(open) = rest.find("```") {
+        let after = &rest[open + 3..];
+        let lang_end = after.find('\n').unwrap();
+        let body = &after[lang_end + 1..];
+        let close = body.find("```").unwrap();
+        blocks.push((after[..lang_end].to_string(), body[..close].to_string()));
+        rest = &body[close + 3..];
+    }
+    blocks
+}
+
+#[test]
+fn readme_eye_file_examples_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut checked = 0;
+    for (lang, body) in readme_blocks("## Eye files") {
+        let ext = match lang.as_str() {
+            "json" | "toml" => lang.clone(),
+            _ => continue,
+        };
+        let path = dir.path().join(format!("example.{ext}"));
+        fs::write(&path, body).unwrap();
+        let v = info_json(path.to_str().unwrap(), &[]);
+        assert_eq!(num(&v, "pupil_diameter_mm"), 6.0);
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+}
+
+#[test]
+fn readme_vsi_eye_commands_run_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut ran = 0;
+    for (lang, body) in readme_blocks("## `vsi eye`") {
+        if lang != "sh" {
+            continue;
+        }
+        for line in body.lines() {
+            let command = line.split('#').next().unwrap().trim();
+            let Some(args) = command.strip_prefix("vsi ") else {
+                continue;
+            };
+            vsi()
+                .current_dir(dir.path())
+                .args(args.split_whitespace())
+                .assert()
+                .success();
+            ran += 1;
+        }
+    }
+    assert!(ran >= 9, "{ran}");
+    let fitted = dir.path().join("fitted.json");
+    let fit = info_json(fitted.to_str().unwrap(), &[]);
+    let truth = info_json("keratoconus", &[]);
+    assert!((num(&fit, "rms_um") - num(&truth, "rms_um")).abs() < 1e-9);
+}
