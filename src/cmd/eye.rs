@@ -9,7 +9,7 @@ use optics::fit::{self, FitOptions, SlopeModel};
 use optics::presets::{DEFAULT_WAVELENGTH_NM, PRESETS};
 use optics::pupil::{self, Extrapolation, PupilError};
 use optics::refraction::{self, PowerVector, RefractionMethod, SpheroCylinder};
-use optics::zernike::{term_count, Ordering};
+use optics::zernike::{term_count, Mode, Ordering};
 use optics::{Eye, Side};
 use vsi_io::eye_file::{self, CsvEyeParams, EyeFileError};
 use vsi_io::slopes::{self, SlopesError};
@@ -102,6 +102,9 @@ pub struct InfoArgs {
     /// Refraction from the paraxial curvature (all rho^2 terms) instead of the 2nd order only.
     #[arg(long)]
     higher_order: bool,
+    /// Also list the coefficients (j, n, m, um); in JSON as `zernike_um`.
+    #[arg(long)]
+    coefficients: bool,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -323,7 +326,7 @@ fn info(a: InfoArgs) -> Result<()> {
     let pv = PowerVector::from_wavefront(w, method);
     let rx = pv.to_sphero_cylinder();
     if a.json {
-        let obj = serde_json::json!({
+        let mut obj = serde_json::json!({
             "name": eye.name,
             "pupil_diameter_mm": w.pupil_diameter_mm(),
             "wavelength_nm": w.wavelength_nm(),
@@ -337,6 +340,9 @@ fn info(a: InfoArgs) -> Result<()> {
             "axis_deg": rx.axis_deg + 0.0,
             "refraction_method": if a.higher_order { "higher-order" } else { "zernike" },
         });
+        if a.coefficients {
+            obj["zernike_um"] = w.coefficients_um().into();
+        }
         println!("{}", serde_json::to_string_pretty(&obj)?);
         return Ok(());
     }
@@ -384,6 +390,13 @@ fn info(a: InfoArgs) -> Result<()> {
         diopters(rx.cylinder_d),
         rx.axis_deg
     );
+    if a.coefficients {
+        println!("   j  n   m   c_um");
+        for (j, c) in w.coefficients_um().iter().enumerate() {
+            let mode = Mode::from_ansi(j)?;
+            println!("{j:>4} {:>2} {:>3}   {c:+.6}", mode.n, mode.m);
+        }
+    }
     Ok(())
 }
 

@@ -13,7 +13,7 @@ pub fn read_eye_csv(path: &Path, params: CsvEyeParams) -> Result<Eye, EyeFileErr
         path: path.to_path_buf(),
         source,
     })?;
-    parse_eye_csv(&text, path, params)
+    parse_eye_csv(crate::slopes::strip_bom(&text), path, params)
 }
 
 /// [`read_eye_csv`] on text already read.

@@ -225,9 +225,9 @@ pub fn read_eye_file(path: &Path) -> Result<Eye, EyeFileError> {
         source,
     })?;
     if format == "JSON" {
-        parse_eye_json(&text, path)
+        parse_eye_json(crate::slopes::strip_bom(&text), path)
     } else {
-        parse_eye_toml(&text, path)
+        parse_eye_toml(crate::slopes::strip_bom(&text), path)
     }
 }
 

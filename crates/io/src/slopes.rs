@@ -80,6 +80,11 @@ pub enum SlopesError {
     Write(#[from] WriteError),
 }
 
+/// `text` without a leading UTF-8 byte-order mark (spreadsheet exports often add one).
+pub(crate) fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
 /// The non-empty, non-comment lines of a CSV text as `(1-based line number, trimmed cells)`.
 /// Lines starting with `#` are comments.
 pub(crate) fn csv_rows(text: &str) -> impl Iterator<Item = (usize, Vec<String>)> + '_ {
@@ -102,7 +107,7 @@ pub fn read_slopes(path: &Path) -> Result<Vec<Lenslet>, SlopesError> {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_slopes(&text, path)
+    parse_slopes(strip_bom(&text), path)
 }
 
 /// Parses slope CSV text; `path` names the source in errors.
@@ -255,6 +260,10 @@ mod tests {
         }];
         write_slopes(&path, &precise).unwrap();
         assert_eq!(read_slopes(&path).unwrap(), precise);
+        // A spreadsheet's byte-order mark and CRLF line ends are accepted.
+        let bom = dir.path().join("bom.csv");
+        std::fs::write(&bom, "\u{feff}x_mm,y_mm,slope_x,slope_y\r\n1,2,3,4\r\n").unwrap();
+        assert_eq!(read_slopes(&bom).unwrap()[0].slope_y_mrad, 4.0);
     }
 
     #[test]

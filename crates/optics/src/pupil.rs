@@ -222,4 +222,22 @@ mod tests {
             ));
         }
     }
+
+    proptest::proptest! {
+        #[test]
+        fn shrinking_in_two_steps_equals_one_step(
+            seed in 0.0f64..10.0,
+            d1 in 1.0f64..6.0,
+            f in 0.2f64..1.0,
+        ) {
+            let c: Vec<f64> = (0..term_count(7)).map(|j| 0.3 * ((j as f64) * 1.1 + seed).sin()).collect();
+            let w = Wavefront::new(c, 6.0, 555.0).unwrap();
+            let d2 = d1 * f;
+            let two = rescale(&rescale(&w, d1, Extrapolation::Refuse).unwrap(), d2, Extrapolation::Refuse).unwrap();
+            let one = rescale(&w, d2, Extrapolation::Refuse).unwrap();
+            for (a, b) in two.coefficients_um().iter().zip(one.coefficients_um()) {
+                proptest::prop_assert!((a - b).abs() < 1e-12);
+            }
+        }
+    }
 }

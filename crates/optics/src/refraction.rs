@@ -331,4 +331,27 @@ mod tests {
         let b = PowerVector::from_wavefront(&w2, RefractionMethod::HigherOrder);
         assert!(close(a.m_d, b.m_d, 1e-12) && close(a.j0_d, b.j0_d, 1e-12));
     }
+
+    proptest::proptest! {
+        #[test]
+        fn any_prescription_round_trips(
+            sphere in -20.0f64..20.0,
+            cyl in -8.0f64..8.0,
+            axis in 0.0f64..180.0,
+            pupil in 1.0f64..9.0,
+        ) {
+            let rx = SpheroCylinder { sphere_d: sphere, cylinder_d: cyl, axis_deg: axis };
+            let w = wavefront_from_rx(rx, pupil, 555.0).unwrap();
+            let back = PowerVector::from_wavefront(&w, RefractionMethod::Zernike).to_sphero_cylinder();
+            let want = rx.to_minus_cylinder();
+            proptest::prop_assert!(close(back.sphere_d, want.sphere_d, 1e-10));
+            proptest::prop_assert!(close(back.cylinder_d, want.cylinder_d, 1e-10));
+            proptest::prop_assert!(back.cylinder_d <= 0.0);
+            if cyl.abs() > 1e-3 {
+                // Axes 0 and 180 are the same meridian.
+                let d = (back.axis_deg - want.axis_deg).rem_euclid(180.0);
+                proptest::prop_assert!(d.min(180.0 - d) < 1e-6, "{} vs {}", back.axis_deg, want.axis_deg);
+            }
+        }
+    }
 }
