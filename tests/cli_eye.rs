@@ -545,3 +545,20 @@ fn readme_vsi_eye_commands_run_in_order() {
     let truth = info_json("keratoconus", &[]);
     assert!((num(&fit, "rms_um") - num(&truth, "rms_um")).abs() < 1e-9);
 }
+
+#[test]
+fn info_prints_no_negative_zero_for_an_eye_without_higher_orders() {
+    // An empty f64 sum is -0.0, which printed as "-0.0000 um higher order" and "-0.0" in JSON.
+    for extra in [&["--json"][..], &[][..]] {
+        let out = vsi()
+            .args(["eye", "info", "myopia"])
+            .args(extra)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let text = String::from_utf8(out).unwrap();
+        assert!(!text.contains("-0.0"), "{text}");
+    }
+}

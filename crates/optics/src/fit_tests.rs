@@ -259,3 +259,20 @@ fn too_few_or_degenerate_lenslets_are_refused() {
         Err(FitError::BadPupil(_))
     ));
 }
+
+#[test]
+fn refitting_on_a_smaller_pupil_equals_exact_rescaling() {
+    // Slopes of the 6 mm eye measured only inside 4 mm, fitted over a 4 mm pupil, must give
+    // the closed-form rescaled coefficients: two independent routes to the same polynomial.
+    let truth = eye_order_5();
+    let model = SlopeModel::Averaged { pitch_mm: 0.3 };
+    let centres = square_grid(4.0, 0.3);
+    let slopes = model_slopes(&truth, &centres, model);
+    let mut opts = options(5, model);
+    opts.pupil_diameter_mm = 4.0;
+    let refit = fit_slopes(&slopes, &opts).unwrap();
+    let exact = crate::pupil::rescale(&truth, 4.0, crate::pupil::Extrapolation::Refuse).unwrap();
+    // Piston is invisible to slopes.
+    let exact = exact.with_coefficient(0, 0.0).unwrap();
+    assert!(max_error(&refit.wavefront, &exact) < 1e-9);
+}
