@@ -144,8 +144,7 @@ impl Wavefront {
         self.coefficients_um
             .iter()
             .skip(1)
-            .map(|c| c * c)
-            .sum::<f64>()
+            .fold(0.0, |acc, c| acc + c * c)
             .sqrt()
     }
 
@@ -155,8 +154,7 @@ impl Wavefront {
             .iter()
             .enumerate()
             .filter(|(j, _)| Mode::from_ansi(*j).is_ok_and(|m| m.n >= HIGHER_ORDER_FROM))
-            .map(|(_, c)| c * c)
-            .sum::<f64>()
+            .fold(0.0, |acc, (_, c)| acc + c * c)
             .sqrt()
     }
 
@@ -259,6 +257,14 @@ mod tests {
             Wavefront::new(vec![0.0, f64::INFINITY], 6.0, 550.0),
             Err(WavefrontError::NonFiniteCoefficient { j: 1, .. })
         ));
+    }
+
+    /// An empty `f64` sum is -0.0, which printed as "-0.000" for the ideal eye.
+    #[test]
+    fn rms_of_no_terms_is_positive_zero() {
+        let w = Wavefront::flat(6.0, 555.0).unwrap();
+        assert!(w.rms_um().is_sign_positive());
+        assert!(w.rms_higher_order_um().is_sign_positive());
     }
 
     #[test]
