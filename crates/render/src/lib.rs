@@ -7,11 +7,13 @@
 //! positions come from [`plan_planes`] (the seed's constant dioptric spacing,
 //! [`default_spacing_d`]). See each module's documentation for its conventions.
 
+pub mod accommodation;
 pub mod composite;
 pub mod convolve;
 pub mod fill;
 pub mod image;
 pub mod kernel;
+pub mod label;
 pub mod layers;
 pub mod pipeline;
 

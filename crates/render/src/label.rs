@@ -1,0 +1,119 @@
+//! Text labels drawn into images (for side-by-side comparisons), with a built-in 5 x 7 pixel
+//! font so that no font file is needed. Letters are upper case; characters without a glyph
+//! are drawn as spaces.
+
+use crate::image::LinearImage;
+
+/// Glyph rows, 5 bits each (bit 4 is the leftmost column).
+fn glyph(c: char) -> Option<[u8; 7]> {
+    Some(match c.to_ascii_uppercase() {
+        'A' => [14, 17, 17, 31, 17, 17, 17],
+        'B' => [30, 17, 17, 30, 17, 17, 30],
+        'C' => [14, 17, 16, 16, 16, 17, 14],
+        'D' => [30, 17, 17, 17, 17, 17, 30],
+        'E' => [31, 16, 16, 30, 16, 16, 31],
+        'F' => [31, 16, 16, 30, 16, 16, 16],
+        'G' => [14, 17, 16, 23, 17, 17, 15],
+        'H' => [17, 17, 17, 31, 17, 17, 17],
+        'I' => [14, 4, 4, 4, 4, 4, 14],
+        'J' => [7, 2, 2, 2, 2, 18, 12],
+        'K' => [17, 18, 20, 24, 20, 18, 17],
+        'L' => [16, 16, 16, 16, 16, 16, 31],
+        'M' => [17, 27, 21, 21, 17, 17, 17],
+        'N' => [17, 17, 25, 21, 19, 17, 17],
+        'O' => [14, 17, 17, 17, 17, 17, 14],
+        'P' => [30, 17, 17, 30, 16, 16, 16],
+        'Q' => [14, 17, 17, 17, 21, 18, 13],
+        'R' => [30, 17, 17, 30, 20, 18, 17],
+        'S' => [15, 16, 16, 14, 1, 1, 30],
+        'T' => [31, 4, 4, 4, 4, 4, 4],
+        'U' => [17, 17, 17, 17, 17, 17, 14],
+        'V' => [17, 17, 17, 17, 17, 10, 4],
+        'W' => [17, 17, 17, 21, 21, 21, 10],
+        'X' => [17, 17, 10, 4, 10, 17, 17],
+        'Y' => [17, 17, 10, 4, 4, 4, 4],
+        'Z' => [31, 1, 2, 4, 8, 16, 31],
+        '0' => [14, 17, 19, 21, 25, 17, 14],
+        '1' => [4, 12, 4, 4, 4, 4, 14],
+        '2' => [14, 17, 1, 2, 4, 8, 31],
+        '3' => [31, 2, 4, 2, 1, 17, 14],
+        '4' => [2, 6, 10, 18, 31, 2, 2],
+        '5' => [31, 16, 30, 1, 1, 17, 14],
+        '6' => [6, 8, 16, 30, 17, 17, 14],
+        '7' => [31, 1, 2, 4, 8, 8, 8],
+        '8' => [14, 17, 17, 14, 17, 17, 14],
+        '9' => [14, 17, 17, 15, 1, 2, 12],
+        '-' => [0, 0, 0, 31, 0, 0, 0],
+        '.' => [0, 0, 0, 0, 0, 12, 12],
+        ':' => [0, 12, 12, 0, 12, 12, 0],
+        '/' => [1, 1, 2, 4, 8, 16, 16],
+        '(' => [2, 4, 8, 8, 8, 4, 2],
+        ')' => [8, 4, 2, 2, 2, 4, 8],
+        '_' => [0, 0, 0, 0, 0, 0, 31],
+        '+' => [0, 4, 4, 31, 4, 4, 0],
+        _ => return None,
+    })
+}
+
+/// Glyph cell: 5 columns and 1 of spacing, 7 rows.
+const CELL_W: usize = 6;
+const CELL_H: usize = 7;
+
+/// Draws `text` with its top-left corner at `(row, col)`, each font pixel `scale` image pixels,
+/// in `rgb` (linear) over a box of `box_rgb` one font pixel wider all round; clipped to the
+/// image.
+pub fn draw_label(
+    img: &mut LinearImage,
+    text: &str,
+    row: usize,
+    col: usize,
+    scale: usize,
+    rgb: [f32; 3],
+    box_rgb: [f32; 3],
+) {
+    let (w, h) = (img.width(), img.height());
+    let scale = scale.max(1);
+    let chars: Vec<char> = text.chars().collect();
+    let box_w = (chars.len() * CELL_W + 1) * scale;
+    let box_h = (CELL_H + 2) * scale;
+    for y in row..(row + box_h).min(h) {
+        for x in col..(col + box_w).min(w) {
+            let (fy, fx) = ((y - row) / scale, (x - col) / scale);
+            let on = fy >= 1 && fy <= CELL_H && fx >= 1 && {
+                let (ci, gx) = ((fx - 1) / CELL_W, (fx - 1) % CELL_W);
+                gx < 5
+                    && chars
+                        .get(ci)
+                        .and_then(|&c| glyph(c))
+                        .is_some_and(|g| g[fy - 1] & (1 << (4 - gx)) != 0)
+            };
+            let v = if on { rgb } else { box_rgb };
+            for (c, &val) in v.iter().enumerate() {
+                img.channel_mut(c)[y * w + x] = val;
+            }
+        }
+    }
+}
+
+/// Scale of the label font for an image `height` pixels high: about 1/40 of the height.
+pub fn label_scale(height: usize) -> usize {
+    (height / (40 * CELL_H / 2)).clamp(1, 8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_label_draws_its_glyphs_inside_its_box() {
+        let mut img = LinearImage::uniform(40, 12, 1.0, [0.5; 3]).unwrap();
+        draw_label(&mut img, "I-", 1, 1, 1, [1.0; 3], [0.0; 3]);
+        // 'I' top row is 01110: columns 2..5 of the glyph cell, offset by the box border.
+        let at = |r: usize, c: usize| img.channel(0)[r * 40 + c];
+        assert_eq!(at(2, 2), 0.0);
+        assert_eq!(at(2, 3), 1.0);
+        assert_eq!(at(2, 5), 1.0);
+        assert_eq!(at(2, 6), 0.0);
+        assert_eq!(at(0, 0), 0.5, "outside the box untouched");
+    }
+}
