@@ -79,7 +79,7 @@ pub fn draw_label(
     for y in row..(row + box_h).min(h) {
         for x in col..(col + box_w).min(w) {
             let (fy, fx) = ((y - row) / scale, (x - col) / scale);
-            let on = fy >= 1 && fy <= CELL_H && fx >= 1 && {
+            let on = (1..=CELL_H).contains(&fy) && fx >= 1 && {
                 let (ci, gx) = ((fx - 1) / CELL_W, (fx - 1) % CELL_W);
                 gx < 5
                     && chars
