@@ -4,6 +4,26 @@
 //! sums to 1 and is stored row-major in image orientation: the perceived appearance of a
 //! point source as the subject sees it (row 0 at the top, columns to the subject's right;
 //! `shared/OPTICS.md` section 2).
+//!
+//! Computing PSFs: [`PsfEngine`] (a depth stack, one or three channels) or the one-shot
+//! [`compute_psf`], [`compute_rgb`], [`compute_stack`], with [`PsfOptions`] and a [`Grid`].
+//! Methods: [`geometric`] rays and [`fourier`] optics; [`metrics`] gives encircled energy and
+//! the MTF; [`chromatic`] holds the chromatic eye and Stiles-Crawford apodization;
+//! [`rescale`] the exact pupil rescaling.
+
+pub mod chromatic;
+pub mod fourier;
+pub mod geometric;
+pub mod metrics;
+pub mod options;
+pub mod rescale;
+pub mod stack;
+
+pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions};
+pub use stack::{
+    compute_psf, compute_rgb, compute_stack, default_spacing_d, depth_planes, ComputedPsf,
+    PsfEngine,
+};
 
 /// A sampled, normalised object-space PSF that knows its angular sampling.
 #[derive(Debug, Clone, PartialEq)]

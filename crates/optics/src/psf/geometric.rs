@@ -1,0 +1,352 @@
+//! The geometric PSF: a histogram of ray directions (Barsky's method).
+//!
+//! Rays leave the pupil normal to the wavefront: a ray from pupil point `x` (mm) meets the
+//! object plane of defocus vergence `V` (diopters) at the angular position
+//! `-grad W(x) + x V` (mrad; `shared/OPTICS.md` section 2). The slopes are computed once per
+//! pupil sample; each depth is then a multiply-add and a splat, which is what makes a depth
+//! stack cheap.
+//!
+//! Orientation: the perceived image of a point is that distribution rotated by 180 degrees,
+//! and image columns run along ANSI `-x`, rows along ANSI `-y`; the two flips cancel, so the
+//! ray position `(px, py)` in mrad lands at column `c + px / s`, row `c + py / s`.
+//!
+//! Sampling: the pupil square `[-1, 1]^2` is cut into `n x n` cells, one jittered sample a
+//! cell, mapped onto the disk by the area-preserving concentric map (Shirley and Chiu 1997),
+//! so every ray carries the same pupil area. The jitter of cell `k` comes from a hash of
+//! `(SEED, k)`, so results do not depend on the number of threads.
+//!
+//! Splatting: each ray is a box one pixel wide centred on its position and deposits the
+//! overlap area into the (up to) four pixels it covers (bilinear weights). Weights are
+//! integers (`1/1024` pixel steps times the ray's quantised Stiles-Crawford weight) summed in
+//! `u64`, so the sum is exact and the output bytes do not depend on summation order.
+
+use rayon::prelude::*;
+
+use crate::psf::chromatic::stiles_crawford_amplitude;
+use crate::psf::options::ComputeError;
+use crate::psf::Psf;
+use crate::wavefront::Wavefront;
+
+/// Seed of the jitter hash: fixed so that the same input gives the same bytes.
+pub const SEED: u64 = 0x5653_495f_5053_4621;
+/// Sub-pixel resolution of the splat weights (steps per pixel).
+const SUBPIXEL_STEPS: u32 = 1024;
+/// Quantisation of a ray's Stiles-Crawford weight (1.0 = this many units).
+const WEIGHT_UNITS: f64 = 4096.0;
+/// Rays handled by one parallel work item.
+const CHUNK_RAYS: usize = 1 << 15;
+
+/// SplitMix64: a fast, well-mixed 64-bit hash used as a counter-based random source.
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Two uniform numbers in `[0, 1)` for cell `k`.
+fn jitter(k: u64) -> (f64, f64) {
+    let h = splitmix64(SEED ^ splitmix64(k));
+    let scale = 1.0 / (1u64 << 32) as f64;
+    ((h >> 32) as f64 * scale, (h & 0xffff_ffff) as f64 * scale)
+}
+
+/// Concentric map of `[-1, 1]^2` onto the unit disk (area preserving).
+fn concentric(u: f64, v: f64) -> (f64, f64) {
+    use std::f64::consts::FRAC_PI_4;
+    if u == 0.0 && v == 0.0 {
+        return (0.0, 0.0);
+    }
+    let (r, phi) = if u.abs() > v.abs() {
+        (u, FRAC_PI_4 * (v / u))
+    } else {
+        (v, 2.0 * FRAC_PI_4 - FRAC_PI_4 * (u / v))
+    };
+    (r * phi.cos(), r * phi.sin())
+}
+
+/// Pupil sample point `(x, y)` in mm for cell `(i, j)` of an `n x n` stratification.
+pub(crate) fn sample_point(i: usize, j: usize, n: usize, radius_mm: f64) -> (f64, f64) {
+    let (a, b) = jitter((i * n + j) as u64);
+    let u = -1.0 + 2.0 * (j as f64 + a) / n as f64;
+    let v = -1.0 + 2.0 * (i as f64 + b) / n as f64;
+    let (x, y) = concentric(u, v);
+    (radius_mm * x, radius_mm * y)
+}
+
+/// One ray: `-grad W` (mrad) and the pupil point (mm), as `f32` for a compact table.
+#[derive(Debug, Clone, Copy, Default)]
+struct Ray {
+    ax: f32,
+    ay: f32,
+    bx: f32,
+    by: f32,
+}
+
+/// The ray table of one wavefront: slopes computed once, splatted at any vergence.
+#[derive(Debug, Clone)]
+pub struct RaySet {
+    rays: Vec<Ray>,
+    /// `W` (um) at each ray's pupil point, for the centre-intensity Strehl.
+    w_um: Vec<f32>,
+    /// Quantised intensity weights (Stiles-Crawford), `None` when uniform.
+    weights: Option<Vec<u32>>,
+    total_units: u64,
+    /// `(int a)^2 / int a^2` over the pupil (mm^2): the aperture factor of the diffraction
+    /// limited peak, `I0 = (int a)^2 / (lambda^2 int a^2)` per steradian for unit power.
+    aperture_factor_mm2: f64,
+}
+
+impl RaySet {
+    /// Traces `rays` rays (rounded up to a square number) through `w`, with Stiles-Crawford
+    /// coefficient `rho` (`mm^-2`, 0 = off).
+    pub fn new(w: &Wavefront, rays: usize, rho: f64) -> RaySet {
+        let n = (rays as f64).sqrt().ceil().max(1.0) as usize;
+        let radius = w.pupil_radius_mm();
+        let mut table = vec![Ray::default(); n * n];
+        let mut w_um = vec![0f32; n * n];
+        table
+            .par_chunks_mut(n)
+            .zip(w_um.par_chunks_mut(n))
+            .enumerate()
+            .for_each_init(
+                || w.evaluator(),
+                |ev, (i, (row, w_row))| {
+                    for (j, ray) in row.iter_mut().enumerate() {
+                        let (x, y) = sample_point(i, j, n, radius);
+                        let (value, gx, gy) = ev.value_and_gradient(x, y);
+                        w_row[j] = value as f32;
+                        *ray = Ray {
+                            ax: -gx as f32,
+                            ay: -gy as f32,
+                            bx: x as f32,
+                            by: y as f32,
+                        };
+                    }
+                },
+            );
+        let area = std::f64::consts::PI * radius * radius;
+        let (weights, aperture_factor_mm2) = if rho > 0.0 {
+            let amps: Vec<f64> = table
+                .iter()
+                .map(|r| {
+                    let r2 = (r.bx as f64).powi(2) + (r.by as f64).powi(2);
+                    stiles_crawford_amplitude(rho, r2)
+                })
+                .collect();
+            let mean_a = amps.iter().sum::<f64>() / amps.len() as f64;
+            let mean_a2 = amps.iter().map(|a| a * a).sum::<f64>() / amps.len() as f64;
+            let q: Vec<u32> = amps
+                .iter()
+                .map(|a| (a * a * WEIGHT_UNITS).round().max(1.0) as u32)
+                .collect();
+            (Some(q), area * mean_a * mean_a / mean_a2)
+        } else {
+            (None, area)
+        };
+        let per_ray = (SUBPIXEL_STEPS as u64).pow(2);
+        let total_units = match &weights {
+            Some(q) => q.iter().map(|&v| v as u64 * per_ray).sum(),
+            None => table.len() as u64 * WEIGHT_UNITS as u64 * per_ray,
+        };
+        RaySet {
+            rays: table,
+            w_um,
+            weights,
+            total_units,
+            aperture_factor_mm2,
+        }
+    }
+
+    /// Number of rays traced.
+    pub fn len(&self) -> usize {
+        self.rays.len()
+    }
+
+    /// True when no rays were traced (never, by construction).
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+
+    /// `(int a)^2 / int a^2` over the pupil (mm^2): the pupil area for a uniform pupil.
+    pub fn aperture_factor_mm2(&self) -> f64 {
+        self.aperture_factor_mm2
+    }
+
+    /// Centre-intensity Strehl `|mean a e^(i phi)|^2 / (mean a)^2` at vergence `v_d`
+    /// (diopters) and `lambda_nm`, by quadrature over the equal-area ray samples.
+    pub fn strehl_center(&self, lambda_nm: f64, v_d: f64) -> f64 {
+        let k = 2.0 * std::f64::consts::PI / (lambda_nm * 1e-3);
+        let (mut re, mut im, mut sum_a) = (0.0, 0.0, 0.0);
+        for (i, (r, &w)) in self.rays.iter().zip(&self.w_um).enumerate() {
+            let a = match &self.weights {
+                Some(q) => (q[i] as f64 / WEIGHT_UNITS).sqrt(),
+                None => 1.0,
+            };
+            let r2 = (r.bx as f64).powi(2) + (r.by as f64).powi(2);
+            let phase = k * (w as f64 - 0.5 * v_d * r2);
+            re += a * phase.cos();
+            im += a * phase.sin();
+            sum_a += a;
+        }
+        (re * re + im * im) / (sum_a * sum_a)
+    }
+
+    /// Splats every ray at defocus vergence `v_d` (diopters) into a `size x size` grid of
+    /// `mrad_per_px`; returns the integer histogram and the units that fell outside.
+    pub fn histogram(&self, size: usize, mrad_per_px: f64, v_d: f64) -> (Vec<u64>, u64) {
+        let c = (size / 2) as f32;
+        let inv_s = (1.0 / mrad_per_px) as f32;
+        let v = v_d as f32;
+        let n = size as i64;
+        let steps = SUBPIXEL_STEPS as f32;
+        let uniform = WEIGHT_UNITS as u64;
+        let grid = self
+            .rays
+            .par_chunks(CHUNK_RAYS)
+            .enumerate()
+            .fold(
+                || vec![0u64; size * size],
+                |mut grid, (chunk, rays)| {
+                    let base = chunk * CHUNK_RAYS;
+                    for (k, r) in rays.iter().enumerate() {
+                        let fx = c + (r.ax + r.bx * v) * inv_s;
+                        let fy = c + (r.ay + r.by * v) * inv_s;
+                        let x0 = fx.floor();
+                        let y0 = fy.floor();
+                        let tx = ((fx - x0) * steps + 0.5) as u64;
+                        let ty = ((fy - y0) * steps + 0.5) as u64;
+                        let (ix, iy) = (x0 as i64, y0 as i64);
+                        if ix < -1 || iy < -1 || ix >= n || iy >= n {
+                            continue;
+                        }
+                        let w = match &self.weights {
+                            Some(q) => q[base + k] as u64,
+                            None => uniform,
+                        };
+                        let s = SUBPIXEL_STEPS as u64;
+                        let wx = [(s - tx) * w, tx * w];
+                        let wy = [s - ty, ty];
+                        for (dy, wyv) in wy.iter().enumerate() {
+                            let row = iy + dy as i64;
+                            if row < 0 || row >= n || *wyv == 0 {
+                                continue;
+                            }
+                            for (dx, wxv) in wx.iter().enumerate() {
+                                let col = ix + dx as i64;
+                                if col >= 0 && col < n {
+                                    grid[(row * n + col) as usize] += wxv * wyv;
+                                }
+                            }
+                        }
+                    }
+                    grid
+                },
+            )
+            .reduce(
+                || vec![0u64; size * size],
+                |mut a, b| {
+                    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                    a
+                },
+            );
+        let inside: u64 = grid.iter().sum();
+        (grid, self.total_units - inside)
+    }
+
+    /// The geometric PSF at defocus vergence `v_d` (diopters) on a `size x size` grid.
+    pub fn psf(&self, size: usize, arcmin_per_px: f64, v_d: f64) -> Result<Psf, ComputeError> {
+        let mrad = arcmin_per_px * crate::psf::options::MRAD_PER_ARCMIN;
+        let (grid, outside) = self.histogram(size, mrad, v_d);
+        let inside = self.total_units - outside;
+        if inside == 0 {
+            return Err(ComputeError::EmptyWindow { size });
+        }
+        let data = grid.iter().map(|&u| u as f64).collect();
+        let frac_out = outside as f64 / self.total_units as f64;
+        Ok(Psf::from_samples(size, arcmin_per_px, data, frac_out)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn concentric_map_stays_on_the_disk_and_covers_it_evenly() {
+        let n = 64;
+        let mut inner = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) = sample_point(i, j, n, 1.0);
+                let r2 = x * x + y * y;
+                assert!(r2 <= 1.0 + 1e-12);
+                if r2 < 0.25 {
+                    inner += 1;
+                }
+            }
+        }
+        // A quarter of the area lies within half the radius.
+        let frac = inner as f64 / (n * n) as f64;
+        assert!((frac - 0.25).abs() < 0.01, "{frac}");
+    }
+
+    /// Slow, obvious reference: per-ray Zernike gradient in f64 and f64 bilinear weights.
+    fn reference(w: &Wavefront, n: usize, size: usize, mrad: f64, v: f64) -> Vec<f64> {
+        let mut grid = vec![0.0; size * size];
+        let c = (size / 2) as f64;
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) = sample_point(i, j, n, w.pupil_radius_mm());
+                let (gx, gy) = w.gradient_mrad(x, y);
+                let fx = c + (-gx + x * v) / mrad;
+                let fy = c + (-gy + y * v) / mrad;
+                let (x0, y0) = (fx.floor(), fy.floor());
+                for (dy, wy) in [(0, 1.0 - (fy - y0)), (1, fy - y0)] {
+                    for (dx, wx) in [(0, 1.0 - (fx - x0)), (1, fx - x0)] {
+                        let (r, col) = (y0 as i64 + dy, x0 as i64 + dx);
+                        if r >= 0 && col >= 0 && (r as usize) < size && (col as usize) < size {
+                            grid[r as usize * size + col as usize] += wx * wy;
+                        }
+                    }
+                }
+            }
+        }
+        let s: f64 = grid.iter().sum();
+        grid.iter().map(|g| g / s).collect()
+    }
+
+    #[test]
+    fn fast_splat_matches_the_slow_reference() {
+        let mut c = vec![0.0; 15];
+        c[4] = 0.4;
+        c[7] = 0.2;
+        c[12] = -0.1;
+        let w = Wavefront::new(c, 4.0, 550.0).unwrap();
+        let n = 200;
+        let set = RaySet::new(&w, n * n, 0.0);
+        let psf = set.psf(41, 0.8, 0.7).unwrap();
+        let slow = reference(&w, n, 41, 0.8 * crate::psf::options::MRAD_PER_ARCMIN, 0.7);
+        let max_diff = psf
+            .data()
+            .iter()
+            .zip(&slow)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let peak = slow.iter().cloned().fold(0.0, f64::max);
+        // f32 slopes and 1/1024-pixel weights: differences far below one ray's weight.
+        assert!(max_diff < 1e-3 * peak, "{max_diff} vs peak {peak}");
+    }
+
+    #[test]
+    fn same_input_gives_the_same_bytes() {
+        let w = Wavefront::new(vec![0.0, 0.0, 0.0, 0.1, 0.5, 0.0, 0.0, 0.3], 5.0, 550.0).unwrap();
+        let a = RaySet::new(&w, 100_000, 0.05).psf(31, 1.0, 0.0).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let b = pool.install(|| RaySet::new(&w, 100_000, 0.05).psf(31, 1.0, 0.0).unwrap());
+        assert_eq!(a, b);
+    }
+}
