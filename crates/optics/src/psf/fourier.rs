@@ -161,6 +161,7 @@ pub struct FourierEngine {
     w_um: Vec<f64>,
     r2: Vec<f64>,
     amp_sum: f64,
+    /// Light through the continuous pupil, in sample units (see [`FourierEngine::with_layout`]).
     amp2_sum: f64,
 }
 
@@ -222,12 +223,17 @@ impl FourierEngine {
                 limit,
             });
         }
-        Ok(Self::with_layout(w, lambda_nm, rho, grid, layout, planner))
+        let aperture = w.pupil_diameter_mm();
+        Ok(Self::with_layout(
+            w, aperture, lambda_nm, rho, grid, layout, planner,
+        ))
     }
 
-    /// An engine on a given layout (for tests that need a particular grid).
+    /// An engine on a given layout whose pupil is a disk of `aperture_mm` over which `w` is
+    /// evaluated as given (tests use a smaller aperture than `w`'s own pupil).
     pub(crate) fn with_layout(
         w: &Wavefront,
+        aperture_mm: f64,
         lambda_nm: f64,
         rho: f64,
         grid: Grid,
@@ -235,7 +241,7 @@ impl FourierEngine {
         planner: &mut FftPlanner<f64>,
     ) -> FourierEngine {
         let side = 2 * layout.half + 1;
-        let radius = w.pupil_radius_mm();
+        let radius = 0.5 * aperture_mm;
         let dx = layout.dx_mm;
         let mut amp = vec![0.0; side * side];
         let mut w_um = vec![0.0; side * side];
@@ -261,7 +267,14 @@ impl FourierEngine {
                 },
             );
         let amp_sum = amp.iter().sum();
-        let amp2_sum = amp.iter().map(|a| a * a).sum();
+        // The light through the continuous pupil is sum(coverage x SC^2) = sum(amp x SC); the
+        // sampled field carries sum(amp^2), less by what the hard edge diffracts beyond the
+        // FFT period. Normalising by the former counts that light as outside the window.
+        let amp2_sum = amp
+            .iter()
+            .zip(&r2)
+            .map(|(a, &rr)| a * stiles_crawford_amplitude(rho, rr))
+            .sum();
         FourierEngine {
             fft: planner.plan_fft_forward(layout.n),
             layout,
@@ -396,7 +409,7 @@ impl FourierEngine {
             }
         }
         let total = (n * n) as f64 * self.amp2_sum;
-        let inside: f64 = data.iter().sum();
+        let inside: f64 = data.iter().sum::<f64>().min(total);
         if inside <= 0.0 {
             return Err(ComputeError::EmptyWindow { size });
         }
@@ -520,6 +533,33 @@ mod tests {
         assert!(b.n > a.n);
         // The period covers the ray spread with margin.
         assert!(b.n as f64 * b.fine_mrad >= 2.0 * SLOPE_MARGIN * 60.0);
+    }
+
+    #[test]
+    fn rescaled_pupil_psf_equals_the_psf_on_the_smaller_disk() {
+        // The same eye on a 4 mm pupil: by exact rescaling of its 6 mm coefficients, and by
+        // evaluating the 6 mm polynomial directly on a 4 mm aperture.
+        let c: Vec<f64> = (0..15).map(|j| 0.04 * ((j * 5 % 7) as f64 - 3.0)).collect();
+        let big = Wavefront::new(c, 6.0, 550.0).unwrap().without_tilt();
+        let small = crate::psf::rescale::to_smaller_pupil(&big, 4.0).unwrap();
+        let grid = Grid::new(31, 0.5).unwrap();
+        let layout = Layout::new(&grid, 4.0, 550.0, max_slope_mrad(&small, &[0.0]));
+        let mut planner = FftPlanner::new();
+        let a = FourierEngine::with_layout(&small, 4.0, 550.0, 0.0, grid, layout, &mut planner);
+        let b = FourierEngine::with_layout(&big, 4.0, 550.0, 0.0, grid, layout, &mut planner);
+        let (pa, pb) = (
+            a.compute(0.4, false).unwrap(),
+            b.compute(0.4, false).unwrap(),
+        );
+        let diff = pa
+            .psf
+            .data()
+            .iter()
+            .zip(pb.psf.data())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-10, "{diff}");
+        assert!((pa.strehl_center - pb.strehl_center).abs() < 1e-10);
     }
 
     #[test]
