@@ -541,7 +541,7 @@ mod tests {
         // evaluating the 6 mm polynomial directly on a 4 mm aperture.
         let c: Vec<f64> = (0..15).map(|j| 0.04 * ((j * 5 % 7) as f64 - 3.0)).collect();
         let big = Wavefront::new(c, 6.0, 550.0).unwrap().without_tilt();
-        let small = crate::psf::rescale::to_smaller_pupil(&big, 4.0).unwrap();
+        let small = crate::pupil::rescale(&big, 4.0, crate::pupil::Extrapolation::Refuse).unwrap();
         let grid = Grid::new(31, 0.5).unwrap();
         let layout = Layout::new(&grid, 4.0, 550.0, max_slope_mrad(&small, &[0.0]));
         let mut planner = FftPlanner::new();

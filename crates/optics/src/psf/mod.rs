@@ -8,15 +8,14 @@
 //! Computing PSFs: [`PsfEngine`] (a depth stack, one or three channels) or the one-shot
 //! [`compute_psf`], [`compute_rgb`], [`compute_stack`], with [`PsfOptions`] and a [`Grid`].
 //! Methods: [`geometric`] rays and [`fourier`] optics; [`metrics`] gives encircled energy and
-//! the MTF; [`chromatic`] holds the chromatic eye and Stiles-Crawford apodization;
-//! [`rescale`] the exact pupil rescaling.
+//! the MTF; [`chromatic`] holds the chromatic eye and Stiles-Crawford apodization. Smaller
+//! pupils than measured are rescaled exactly by [`crate::pupil::rescale`].
 
 pub mod chromatic;
 pub mod fourier;
 pub mod geometric;
 pub mod metrics;
 pub mod options;
-pub mod rescale;
 pub mod stack;
 
 pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions};

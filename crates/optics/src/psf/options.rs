@@ -6,7 +6,7 @@
 
 use crate::eye::Eye;
 use crate::psf::chromatic;
-use crate::psf::rescale;
+use crate::pupil::{self, Extrapolation};
 use crate::wavefront::Wavefront;
 
 /// Largest PSF side accepted (pixels). A geometric splat keeps one `u64` grid per worker, so
@@ -149,6 +149,9 @@ pub enum ComputeError {
     /// The wavefront could not be rebuilt (rescaling or chromatic change).
     #[error(transparent)]
     Wavefront(#[from] crate::wavefront::WavefrontError),
+    /// The pupil could not be rescaled.
+    #[error(transparent)]
+    Pupil(#[from] crate::pupil::PupilError),
     /// The samples did not make a PSF.
     #[error(transparent)]
     Samples(#[from] super::PsfError),
@@ -271,7 +274,7 @@ impl PsfOptions {
                     });
                 }
                 if p < measured_mm * (1.0 - PUPIL_SLACK) {
-                    rescale::to_smaller_pupil(measured, p)?
+                    pupil::rescale(measured, p, Extrapolation::Refuse)?
                 } else {
                     measured.clone()
                 }
