@@ -18,12 +18,16 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Compute an eye's object-space point spread function.
+    Psf(cmd::psf::PsfArgs),
+}
 
-#[allow(unreachable_code, unused_variables)] // until the first subcommand lands
 fn main() {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Psf(args) => cmd::psf::run(args),
+    };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));
         std::process::exit(exit::code(&err));

@@ -6,6 +6,7 @@
 pub mod atomic;
 pub mod eye_file;
 pub mod npy;
+pub mod psf_file;
 pub mod slopes;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};

@@ -1,0 +1,6 @@
+//! Charts for vsi, drawn with `plotters` and the bundled DejaVu Sans font
+//! (`fonts/DejaVuSans.ttf`, Bitstream Vera licence in `fonts/DejaVuSans-LICENSE.txt`).
+
+pub mod psf_plot;
+
+pub use psf_plot::{plot_psf, PlotError};

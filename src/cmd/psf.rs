@@ -1,0 +1,189 @@
+//! `vsi psf`: one eye's object-space PSF to a file, with its figures as JSON and a plot.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use optics::psf::metrics::{encircled_energy_radius, radial_mtf};
+use optics::psf::{compute_psf, compute_rgb, ComputedPsf, Grid, Method, PsfOptions};
+use vsi_io::psf_file::{write_psf, PsfFormat};
+
+use crate::exit::Failure;
+
+/// Method names on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum MethodArg {
+    /// Fourier optics (diffraction).
+    Wave,
+    /// Geometric ray histogram.
+    Geometric,
+    /// Fourier while affordable, geometric beyond.
+    Auto,
+}
+
+/// Arguments of `vsi psf`.
+#[derive(Debug, Args)]
+pub struct PsfArgs {
+    /// Eye: a preset name or an eye file (JSON or TOML).
+    pub eye: String,
+    /// Angular size of one output pixel (arcmin).
+    #[arg(
+        long = "arcmin-per-px",
+        value_name = "A",
+        allow_negative_numbers = true
+    )]
+    pub arcmin_per_px: f64,
+    /// Side of the square output in pixels (odd).
+    #[arg(long, value_name = "N")]
+    pub size: usize,
+    /// How to compute the PSF.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub method: MethodArg,
+    /// Object distance in diopters (0 = infinity, 2.5 = 40 cm).
+    #[arg(
+        long = "object-D",
+        alias = "object-d",
+        value_name = "D",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub object_d: f64,
+    /// Accommodation in diopters, relative to the eye's state when it was measured.
+    #[arg(
+        long = "accommodation-D",
+        alias = "accommodation-d",
+        value_name = "A",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub accommodation_d: f64,
+    /// Pupil diameter in mm (default: the measured pupil; smaller pupils are rescaled exactly).
+    #[arg(long = "pupil-mm", value_name = "P", allow_negative_numbers = true)]
+    pub pupil_mm: Option<f64>,
+    /// Wavelength in nm (default: the measurement wavelength; others add chromatic defocus).
+    #[arg(
+        long = "wavelength-nm",
+        value_name = "L",
+        allow_negative_numbers = true
+    )]
+    pub wavelength_nm: Option<f64>,
+    /// Keep tilt (ANSI j = 1, 2), which only shifts the image.
+    #[arg(long = "keep-tilt")]
+    pub keep_tilt: bool,
+    /// Stiles-Crawford apodization with coefficient RHO (mm^-2; 0.05 when given bare).
+    #[arg(
+        long = "stiles-crawford",
+        value_name = "RHO",
+        num_args = 0..=1,
+        default_missing_value = "0.05",
+        allow_negative_numbers = true
+    )]
+    pub stiles_crawford: Option<f64>,
+    /// Number of geometric rays.
+    #[arg(long, default_value_t = optics::psf::options::DEFAULT_RAYS)]
+    pub rays: usize,
+    /// Red, green and blue PSFs at the display primaries (611.3, 549.1, 464.3 nm).
+    #[arg(long)]
+    pub rgb: bool,
+    /// Output file: .npy (float64), .png (16-bit, for viewing) or .exr (linear float).
+    #[arg(short = 'o', long = "output", value_name = "PSF")]
+    pub output: PathBuf,
+    /// Print the PSF's figures as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw the PSF, the wavefront map and the MTF side by side into this PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub plot: Option<PathBuf>,
+}
+
+fn figures(c: &ComputedPsf) -> serde_json::Value {
+    let r = |f| encircled_energy_radius(&c.psf, f);
+    serde_json::json!({
+        "method": c.method.to_string(),
+        "arcmin_per_px": c.psf.arcmin_per_px(),
+        "size": c.psf.size(),
+        "strehl": c.strehl,
+        "strehl_center": c.strehl_center,
+        "rms_um": c.rms_um,
+        "ee50_arcmin": r(0.5),
+        "ee80_arcmin": r(0.8),
+        "energy_outside_window": c.psf.energy_outside_window(),
+        "wavelength_nm": c.wavelength_nm,
+        "pupil_mm": c.pupil_mm,
+        "object_D": c.object_diopters,
+        "accommodation_D": c.accommodation_diopters,
+        "vergence_D": c.vergence_d,
+        "fft_len": c.fft_len,
+        "fine_samples_per_px": c.fine_per_px,
+        "rays": c.rays,
+    })
+}
+
+/// Runs `vsi psf`.
+pub fn run(a: PsfArgs) -> anyhow::Result<()> {
+    // Refuse a bad output name before any work.
+    PsfFormat::from_path(&a.output)?;
+    if let Some(p) = &a.plot {
+        if PsfFormat::from_path(p).ok() != Some(PsfFormat::Png) {
+            anyhow::bail!("--plot {}: the plot is written as .png", p.display());
+        }
+    }
+    let eye = vsi_io::resolve_eye(&a.eye)?;
+    let grid = Grid::new(a.size, a.arcmin_per_px)?;
+    let opts = PsfOptions {
+        method: match a.method {
+            MethodArg::Wave => Method::Wave,
+            MethodArg::Geometric => Method::Geometric,
+            MethodArg::Auto => Method::Auto,
+        },
+        object_diopters: a.object_d,
+        accommodation_diopters: a.accommodation_d,
+        pupil_mm: a.pupil_mm,
+        wavelength_nm: a.wavelength_nm,
+        keep_tilt: a.keep_tilt,
+        stiles_crawford: a.stiles_crawford,
+        rays: a.rays,
+    };
+    let resolved = opts.resolve(&eye)?;
+    let computed: Vec<ComputedPsf> = if a.rgb {
+        compute_rgb(&eye, &opts, grid)?.into()
+    } else {
+        vec![compute_psf(&eye, &opts, grid)?]
+    };
+    let psfs: Vec<_> = computed.iter().map(|c| &c.psf).collect();
+    write_psf(&a.output, &psfs).map_err(|e| Failure(e.to_string()))?;
+    // The green channel stands for an RGB triple in the figures and the plot.
+    let main = &computed[computed.len() / 2];
+    if let Some(p) = &a.plot {
+        let title = format!(
+            "{}: {} PSF, pupil {} mm, {} nm, object {} D, accommodation {} D",
+            eye.name,
+            main.method,
+            main.pupil_mm,
+            main.wavelength_nm,
+            main.object_diopters,
+            main.accommodation_diopters
+        );
+        report::plot_psf(
+            p,
+            &title,
+            &main.psf,
+            &resolved.wavefront,
+            main.vergence_d,
+            main.wavelength_nm,
+            &radial_mtf(&main.psf),
+        )
+        .map_err(|e| Failure(e.to_string()))
+        .with_context(|| "writing the plot".to_string())?;
+    }
+    if a.json {
+        let mut v = figures(main);
+        v["eye"] = eye.name.clone().into();
+        v["output"] = a.output.display().to_string().into();
+        if a.rgb {
+            v["channels"] = computed.iter().map(figures).collect::<Vec<_>>().into();
+        }
+        println!("{v}");
+    }
+    Ok(())
+}
