@@ -22,12 +22,15 @@ enum Command {
     /// Eyes: list presets, describe, fit Shack-Hartmann slopes, convert prescriptions.
     #[command(subcommand)]
     Eye(cmd::eye::EyeCommand),
+    /// Compute an eye's object-space point spread function.
+    Psf(cmd::psf::PsfArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Eye(c) => cmd::eye::run(c),
+        Command::Psf(args) => cmd::psf::run(args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));
