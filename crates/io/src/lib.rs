@@ -8,6 +8,7 @@ pub mod depth_file;
 pub mod eye_file;
 pub mod image_file;
 pub mod npy;
+pub mod psf_file;
 pub mod slopes;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};
