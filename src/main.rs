@@ -24,6 +24,8 @@ enum Command {
     Eye(cmd::eye::EyeCommand),
     /// Compute an eye's object-space point spread function.
     Psf(cmd::psf::PsfArgs),
+    /// The picture an eye sees of an image with depth.
+    Render(Box<cmd::render::RenderArgs>),
 }
 
 fn main() {
@@ -31,6 +33,7 @@ fn main() {
     let result: anyhow::Result<()> = match cli.command {
         Command::Eye(c) => cmd::eye::run(c),
         Command::Psf(args) => cmd::psf::run(args),
+        Command::Render(args) => cmd::render::run(&args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));

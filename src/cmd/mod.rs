@@ -2,3 +2,4 @@
 
 pub mod eye;
 pub mod psf;
+pub mod render;
