@@ -18,12 +18,15 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    Chart(cmd::chart::ChartArgs),
+}
 
-#[allow(unreachable_code, unused_variables)] // until the first subcommand lands
 fn main() {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Chart(args) => cmd::chart::run(&args),
+    };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));
         std::process::exit(exit::code(&err));

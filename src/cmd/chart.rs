@@ -1,0 +1,149 @@
+//! `vsi chart`: an eye chart at its true angular size, with its depth.
+
+use anyhow::{bail, Context, Result};
+use chart::{ChartKind, ChartSpec};
+use std::path::{Path, PathBuf};
+
+/// Arcmin in one degree.
+const ARCMIN_PER_DEG: f64 = 60.0;
+/// Millimetres in an inch, for screen pixel densities.
+const MM_PER_INCH: f64 = 25.4;
+/// Default angular sampling when none is given.
+const DEFAULT_ARCMIN_PER_PX: f64 = 1.0;
+
+/// Draw an eye chart (ETDRS, Snellen, Landolt C, tumbling E) at its true angular size.
+#[derive(Debug, clap::Args)]
+pub struct ChartArgs {
+    /// Chart kind: etdrs, snellen, landolt or tumbling-e.
+    #[arg(long, default_value = "etdrs")]
+    pub kind: String,
+    /// Distance from the eye to the chart in metres (the depth written beside the image).
+    #[arg(long, default_value_t = 6.0)]
+    pub distance_m: f64,
+    /// Angular size of one pixel in arcmin [default: 1].
+    #[arg(long, conflicts_with_all = ["fov_deg", "screen_ppi"])]
+    pub arcmin_per_px: Option<f64>,
+    /// Horizontal field of view of the image in degrees (with --width).
+    #[arg(long, conflicts_with = "screen_ppi")]
+    pub fov_deg: Option<f64>,
+    /// Image width in pixels (default: just wide enough; required meaning with --fov-deg: 1024).
+    #[arg(long)]
+    pub width: Option<usize>,
+    /// Display model: the screen's pixel density in pixels per inch (with --viewing-distance-m).
+    #[arg(long, requires = "viewing_distance_m")]
+    pub screen_ppi: Option<f64>,
+    /// Display model: the viewer's distance from the screen in metres.
+    #[arg(long, requires = "screen_ppi")]
+    pub viewing_distance_m: Option<f64>,
+    /// Lines as logMAR values: a comma list ("1.0,0.5,0") or a range in 0.1 steps ("1.0:-0.3").
+    #[arg(long, allow_hyphen_values = true)]
+    pub lines: Option<String>,
+    /// Seed for the choice of letters.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Leave out the Snellen/logMAR labels.
+    #[arg(long)]
+    pub no_labels: bool,
+    /// Output PNG.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+    /// Depth map output (EXR, metres) [default: OUTPUT with "-depth.exr"].
+    #[arg(long)]
+    pub depth_out: Option<PathBuf>,
+}
+
+/// Width used with --fov-deg when --width is not given.
+const DEFAULT_FOV_WIDTH_PX: usize = 1024;
+
+/// The chart specification the arguments describe.
+pub fn spec(args: &ChartArgs) -> Result<ChartSpec> {
+    let kind: ChartKind = args.kind.parse().context("--kind")?;
+    let mut width = args.width;
+    let a = if let Some(a) = args.arcmin_per_px {
+        a
+    } else if let Some(fov) = args.fov_deg {
+        if !(fov.is_finite() && fov > 0.0) {
+            bail!("--fov-deg must be a positive number of degrees, got {fov}");
+        }
+        let w = *width.get_or_insert(DEFAULT_FOV_WIDTH_PX);
+        fov * ARCMIN_PER_DEG / w as f64
+    } else if let (Some(ppi), Some(v)) = (args.screen_ppi, args.viewing_distance_m) {
+        if !(ppi.is_finite() && ppi > 0.0) {
+            bail!("--screen-ppi must be a positive number, got {ppi}");
+        }
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--viewing-distance-m must be a positive number of metres, got {v}");
+        }
+        let pitch_m = MM_PER_INCH / ppi / 1000.0;
+        (pitch_m / v).atan().to_degrees() * ARCMIN_PER_DEG
+    } else {
+        DEFAULT_ARCMIN_PER_PX
+    };
+    let lines = match &args.lines {
+        None => None,
+        Some(text) => Some(parse_lines(text).with_context(|| format!("--lines {text:?}"))?),
+    };
+    Ok(ChartSpec {
+        kind,
+        arcmin_per_px: a,
+        distance_m: args.distance_m,
+        lines,
+        seed: args.seed,
+        labels: !args.no_labels,
+        width_px: width,
+    })
+}
+
+/// Parses "1.0,0.5,0" or "1.0:-0.3" (0.1 logMAR steps, either direction).
+pub fn parse_lines(text: &str) -> Result<Vec<f64>> {
+    let number = |s: &str| -> Result<f64> {
+        s.trim()
+            .parse::<f64>()
+            .with_context(|| format!("{:?} is not a number", s.trim()))
+    };
+    if let Some((from, to)) = text.split_once(':') {
+        let (from, to) = (number(from)?, number(to)?);
+        let (a, b) = ((from * 10.0).round() as i64, (to * 10.0).round() as i64);
+        let steps: Vec<i64> = if a >= b {
+            (b..=a).rev().collect()
+        } else {
+            (a..=b).collect()
+        };
+        return Ok(steps.into_iter().map(|k| k as f64 / 10.0).collect());
+    }
+    text.split(',').map(number).collect()
+}
+
+/// The default depth path beside an image: `chart.png` -> `chart-depth.exr`.
+pub fn depth_path_for(output: &Path) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    output.with_file_name(format!("{stem}-depth.exr"))
+}
+
+/// Runs `vsi chart`.
+pub fn run(args: &ChartArgs) -> Result<()> {
+    let spec = spec(args)?;
+    let chart = chart::draw(&spec)?;
+    let (w, h) = (chart.width(), chart.height());
+    super::output::write_png(&args.output, w, h, 1, chart.luminance())?;
+    let depth_path = args
+        .depth_out
+        .clone()
+        .unwrap_or_else(|| depth_path_for(&args.output));
+    let depth = vec![chart.distance_m() as f32; w * h];
+    super::output::write_depth_exr(&depth_path, w, h, &depth)?;
+    println!(
+        "{} chart: {w} x {h} px at {:.4} arcmin/px ({:.2} deg wide), {} lines, at {} m -> {} (depth {})",
+        chart.kind().name(),
+        chart.arcmin_per_px(),
+        chart.fov_deg(),
+        chart.lines().len(),
+        chart.distance_m(),
+        args.output.display(),
+        depth_path.display()
+    );
+    Ok(())
+}
