@@ -81,7 +81,7 @@ pub fn spec(args: &ChartArgs) -> Result<ChartSpec> {
     };
     let lines = match &args.lines {
         None => None,
-        Some(text) => Some(parse_lines(text).with_context(|| format!("--lines {text:?}"))?),
+        Some(text) => Some(chart::layout::parse_lines(text).context("--lines")?),
     };
     Ok(ChartSpec {
         kind,
@@ -92,26 +92,6 @@ pub fn spec(args: &ChartArgs) -> Result<ChartSpec> {
         labels: !args.no_labels,
         width_px: width,
     })
-}
-
-/// Parses "1.0,0.5,0" or "1.0:-0.3" (0.1 logMAR steps, either direction).
-pub fn parse_lines(text: &str) -> Result<Vec<f64>> {
-    let number = |s: &str| -> Result<f64> {
-        s.trim()
-            .parse::<f64>()
-            .with_context(|| format!("{:?} is not a number", s.trim()))
-    };
-    if let Some((from, to)) = text.split_once(':') {
-        let (from, to) = (number(from)?, number(to)?);
-        let (a, b) = ((from * 10.0).round() as i64, (to * 10.0).round() as i64);
-        let steps: Vec<i64> = if a >= b {
-            (b..=a).rev().collect()
-        } else {
-            (a..=b).collect()
-        };
-        return Ok(steps.into_iter().map(|k| k as f64 / 10.0).collect());
-    }
-    text.split(',').map(number).collect()
 }
 
 /// The default depth path beside an image: `chart.png` -> `chart-depth.exr`.

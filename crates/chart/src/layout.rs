@@ -112,6 +112,9 @@ pub enum ChartError {
     /// Viewing distance not positive and finite.
     #[error("chart distance must be a positive finite number of metres, got {0}")]
     BadDistance(f64),
+    /// A list of lines that does not parse.
+    #[error("lines {0:?} are neither a comma list of logMAR values nor a range like \"1.0:-0.3\"")]
+    BadLines(String),
     /// No lines to draw.
     #[error("a chart needs at least one line")]
     NoLines,
@@ -270,6 +273,27 @@ pub fn logmar_text(logmar: f64) -> String {
     } else {
         text
     }
+}
+
+/// Parses a list of lines as logMAR values: a comma list (`"1.0,0.5,0"`) or a range in 0.1
+/// steps, either direction (`"1.0:-0.3"`).
+pub fn parse_lines(text: &str) -> Result<Vec<f64>, ChartError> {
+    let number = |s: &str| -> Result<f64, ChartError> {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| ChartError::BadLines(text.to_string()))
+    };
+    if let Some((from, to)) = text.split_once(':') {
+        let (from, to) = (number(from)?, number(to)?);
+        let (a, b) = ((from * 10.0).round() as i64, (to * 10.0).round() as i64);
+        let steps: Vec<i64> = if a >= b {
+            (b..=a).rev().collect()
+        } else {
+            (a..=b).collect()
+        };
+        return Ok(steps.into_iter().map(|k| k as f64 / 10.0).collect());
+    }
+    text.split(',').map(number).collect()
 }
 
 /// Draws a chart.

@@ -1,0 +1,504 @@
+//! The scene file (TOML) and its resolution into a [`Scene`].
+//!
+//! ```toml
+//! [view]
+//! fov_deg = 12.0              # horizontal field of view, degrees (default 20)
+//! width = 480                 # pixels (default 640)
+//! height = 320                # pixels (default 480)
+//! background = [1, 1, 1]      # linear RGB where nothing is hit (default black)
+//! supersample = 4             # colour samples per pixel per axis (default 4)
+//!
+//! [[object]]
+//! name = "chart"
+//! shape = "rect"              # "rect" (default) or "plane" (unbounded)
+//! distance_m = 6.0            # short for center_m = [0, 0, 6]
+//! # center_m = [0.0, 0.0, 6.0]  x to the subject's right, y up, z ahead; metres
+//! size_m = [1.2, 1.0]         # width, height; a chart texture gives its own size when left out
+//! yaw_deg = 0.0               # turn about the vertical axis, positive: right edge away
+//! pitch_deg = 0.0             # tilt about the horizontal axis, positive: top edge away
+//! color = [0.8, 0.2, 0.2]     # solid colour when there is no texture (default white)
+//! texture = { type = "chart", kind = "etdrs", lines = "1.0:0.0", seed = 1 }
+//! # { type = "checker", size_m = 0.05, colors = [[1,1,1],[0,0,0]] }
+//! # { type = "noise", scale_m = 0.1, seed = 3, octaves = 3, colors = [[0.2,0.2,0.2],[0.6,0.6,0.6]] }
+//! # { type = "image", path = "photo.png" }        relative to the scene file
+//! ```
+//!
+//! Chart letters have their true angular size as seen from `distance_m` of the texture (default:
+//! the object's own distance from the eye, `Z` of its centre). Colours are linear RGB, each
+//! component at least 0.
+
+use crate::geometry::{Shape, Surface, View};
+use crate::texture::{Beyond, Rgb, RgbRaster, Texture};
+use crate::{Object, Scene};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Largest output side in pixels.
+pub const MAX_SIDE_PX: usize = 8192;
+/// Largest supersampling factor per axis.
+pub const MAX_SUPERSAMPLE: usize = 16;
+/// Chart texels per output pixel along each axis, at the object's distance: enough that the
+/// bilinear lookup adds no visible blur.
+const CHART_TEXELS_PER_PX: f64 = 2.0;
+const DEFAULT_FOV_DEG: f64 = 20.0;
+const DEFAULT_WIDTH: usize = 640;
+const DEFAULT_HEIGHT: usize = 480;
+const DEFAULT_SUPERSAMPLE: usize = 4;
+const DEFAULT_NOISE_OCTAVES: u32 = 3;
+/// Largest field of view; a pinhole image cannot reach 180 degrees.
+const MAX_FOV_DEG: f64 = 150.0;
+
+/// A scene file that cannot be used: which file, which field, what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct SceneError {
+    /// The scene file.
+    pub file: String,
+    /// The field (`object[2] "bar".size_m`), or the line for syntax errors.
+    pub field: String,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    view: Option<RawView>,
+    #[serde(default, rename = "object")]
+    objects: Vec<RawObject>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawView {
+    fov_deg: Option<f64>,
+    width: Option<i64>,
+    height: Option<i64>,
+    background: Option<[f64; 3]>,
+    supersample: Option<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    name: Option<String>,
+    shape: Option<String>,
+    center_m: Option<[f64; 3]>,
+    distance_m: Option<f64>,
+    size_m: Option<[f64; 2]>,
+    yaw_deg: Option<f64>,
+    pitch_deg: Option<f64>,
+    color: Option<[f64; 3]>,
+    texture: Option<RawTexture>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+enum RawTexture {
+    Checker {
+        size_m: f64,
+        colors: Option<[[f64; 3]; 2]>,
+    },
+    Noise {
+        scale_m: f64,
+        seed: Option<u64>,
+        octaves: Option<u32>,
+        colors: Option<[[f64; 3]; 2]>,
+    },
+    Chart {
+        kind: Option<String>,
+        lines: Option<String>,
+        seed: Option<u64>,
+        distance_m: Option<f64>,
+        labels: Option<bool>,
+        ink: Option<[f64; 3]>,
+        paper: Option<[f64; 3]>,
+    },
+    Image {
+        path: String,
+    },
+}
+
+/// Reads and resolves a scene file; texture paths are relative to its folder.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: file.clone(),
+        field: "(file)".into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into());
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse(&text, &file, &name, &base)
+}
+
+/// Parses and resolves scene text. `file` names it in errors, `name` becomes the scene's name
+/// and `base` is the folder that image paths are relative to.
+pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+            .map_or_else(|| "(syntax)".to_string(), |l| format!("line {l}"));
+        SceneError {
+            file: file.into(),
+            field: line,
+            message: e.message().replace('\n', " "),
+        }
+    })?;
+    let r = Resolver { file, base };
+    let v = raw.view.unwrap_or_default();
+    let fov_deg = v.fov_deg.unwrap_or(DEFAULT_FOV_DEG);
+    if !(fov_deg.is_finite() && fov_deg > 0.0 && fov_deg <= MAX_FOV_DEG) {
+        return Err(r.err(
+            "view.fov_deg",
+            format!("must be between 0 and {MAX_FOV_DEG} degrees, got {fov_deg}"),
+        ));
+    }
+    let width = r.count("view.width", v.width, DEFAULT_WIDTH, MAX_SIDE_PX)?;
+    let height = r.count("view.height", v.height, DEFAULT_HEIGHT, MAX_SIDE_PX)?;
+    let supersample = r.count(
+        "view.supersample",
+        v.supersample,
+        DEFAULT_SUPERSAMPLE,
+        MAX_SUPERSAMPLE,
+    )?;
+    let background = r.color("view.background", v.background.unwrap_or([0.0; 3]))?;
+    let view = View {
+        width,
+        height,
+        fov_deg,
+    };
+    if raw.objects.is_empty() {
+        return Err(r.err("object", "a scene needs at least one [[object]]".into()));
+    }
+    let objects = raw
+        .objects
+        .into_iter()
+        .enumerate()
+        .map(|(i, o)| r.object(i, o, &view))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Scene {
+        name: name.into(),
+        view,
+        supersample,
+        background,
+        objects,
+    })
+}
+
+struct Resolver<'a> {
+    file: &'a str,
+    base: &'a Path,
+}
+
+impl Resolver<'_> {
+    fn err(&self, field: &str, message: String) -> SceneError {
+        SceneError {
+            file: self.file.into(),
+            field: field.into(),
+            message,
+        }
+    }
+
+    fn count(
+        &self,
+        field: &str,
+        value: Option<i64>,
+        default: usize,
+        max: usize,
+    ) -> Result<usize, SceneError> {
+        match value {
+            None => Ok(default),
+            Some(n) if n >= 1 && n as u64 <= max as u64 => Ok(n as usize),
+            Some(n) => Err(self.err(
+                field,
+                format!("must be a whole number from 1 to {max}, got {n}"),
+            )),
+        }
+    }
+
+    fn color(&self, field: &str, c: [f64; 3]) -> Result<Rgb, SceneError> {
+        if c.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(self.err(
+                field,
+                format!("must be three linear RGB values >= 0, got {c:?}"),
+            ));
+        }
+        Ok([c[0] as f32, c[1] as f32, c[2] as f32])
+    }
+
+    fn positive(&self, field: &str, v: f64, unit: &str) -> Result<f64, SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("must be a positive number of {unit}, got {v}"),
+            ))
+        }
+    }
+
+    fn object(&self, i: usize, o: RawObject, view: &View) -> Result<Object, SceneError> {
+        let name = o
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("object {}", i + 1));
+        let at = |f: &str| format!("object[{i}] {name:?}.{f}");
+        let center_m = match (o.center_m, o.distance_m) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    &at("distance_m"),
+                    "give center_m or distance_m, not both".into(),
+                ))
+            }
+            (Some(c), None) => {
+                if c.iter().any(|v| !v.is_finite()) {
+                    return Err(self.err(
+                        &at("center_m"),
+                        format!("must be three finite numbers, got {c:?}"),
+                    ));
+                }
+                c
+            }
+            (None, Some(d)) => [0.0, 0.0, self.positive(&at("distance_m"), d, "metres")?],
+            (None, None) => {
+                return Err(self.err(
+                    &at("distance_m"),
+                    "missing: give distance_m or center_m".into(),
+                ))
+            }
+        };
+        let angle = |f: &str, v: Option<f64>| -> Result<f64, SceneError> {
+            let v = v.unwrap_or(0.0);
+            if v.is_finite() && v.abs() < 90.0 + 1e-9 {
+                Ok(v)
+            } else {
+                Err(self.err(
+                    &at(f),
+                    format!("must be between -90 and 90 degrees, got {v}"),
+                ))
+            }
+        };
+        let yaw = angle("yaw_deg", o.yaw_deg)?;
+        let pitch = angle("pitch_deg", o.pitch_deg)?;
+        let plane = match o.shape.as_deref() {
+            None | Some("rect") => false,
+            Some("plane") => true,
+            Some(other) => {
+                return Err(self.err(
+                    &at("shape"),
+                    format!("must be \"rect\" or \"plane\", got {other:?}"),
+                ))
+            }
+        };
+        let size = match o.size_m {
+            Some(s) => {
+                for (k, v) in s.iter().enumerate() {
+                    self.positive(&at(&format!("size_m[{k}]")), *v, "metres")?;
+                }
+                Some(s)
+            }
+            None => None,
+        };
+        let z = center_m[2].abs().max(f64::MIN_POSITIVE);
+        let (texture, natural) = match o.texture {
+            None => (
+                Texture::Solid(self.color(&at("color"), o.color.unwrap_or([1.0; 3]))?),
+                None,
+            ),
+            Some(t) => {
+                if o.color.is_some() {
+                    return Err(self.err(&at("color"), "give color or texture, not both".into()));
+                }
+                self.texture(&at, t, size, z, view)?
+            }
+        };
+        let extent_m = match (size, natural) {
+            (Some(s), _) => s,
+            (None, Some(n)) => n,
+            (None, None) if plane => [1.0, 1.0],
+            (None, None) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    "missing: a rect needs [width, height] in metres".into(),
+                ))
+            }
+        };
+        let shape = if plane {
+            Shape::Plane
+        } else {
+            Shape::Rect {
+                width_m: extent_m[0],
+                height_m: extent_m[1],
+            }
+        };
+        Ok(Object {
+            name,
+            surface: Surface::new(center_m, yaw, pitch, shape),
+            texture,
+            extent_m,
+        })
+    }
+
+    /// A texture and, for charts, its natural size in metres.
+    fn texture(
+        &self,
+        at: &dyn Fn(&str) -> String,
+        t: RawTexture,
+        size: Option<[f64; 2]>,
+        z_m: f64,
+        view: &View,
+    ) -> Result<(Texture, Option<[f64; 2]>), SceneError> {
+        let two = |f: &str, c: Option<[[f64; 3]; 2]>| -> Result<[Rgb; 2], SceneError> {
+            let c = c.unwrap_or([[1.0; 3], [0.0; 3]]);
+            Ok([self.color(&at(f), c[0])?, self.color(&at(f), c[1])?])
+        };
+        Ok(match t {
+            RawTexture::Checker { size_m, colors } => (
+                Texture::Checker {
+                    size_m: self.positive(&at("texture.size_m"), size_m, "metres")?,
+                    colors: two("texture.colors", colors)?,
+                },
+                None,
+            ),
+            RawTexture::Noise {
+                scale_m,
+                seed,
+                octaves,
+                colors,
+            } => (
+                Texture::Noise {
+                    scale_m: self.positive(&at("texture.scale_m"), scale_m, "metres")?,
+                    seed: seed.unwrap_or(0),
+                    octaves: octaves.unwrap_or(DEFAULT_NOISE_OCTAVES).clamp(1, 12),
+                    colors: two("texture.colors", colors)?,
+                },
+                None,
+            ),
+            RawTexture::Chart {
+                kind,
+                lines,
+                seed,
+                distance_m,
+                labels,
+                ink,
+                paper,
+            } => {
+                let kind: chart::ChartKind =
+                    kind.as_deref().unwrap_or("etdrs").parse().map_err(
+                        |e: chart::ChartError| self.err(&at("texture.kind"), e.to_string()),
+                    )?;
+                let design_m = match distance_m {
+                    Some(d) => self.positive(&at("texture.distance_m"), d, "metres")?,
+                    None => z_m,
+                };
+                let lines = match lines {
+                    Some(l) => Some(
+                        chart::layout::parse_lines(&l)
+                            .map_err(|e| self.err(&at("texture.lines"), e.to_string()))?,
+                    ),
+                    None => None,
+                };
+                // Texels a fraction of an output pixel at the object's distance.
+                let texel_m = view.tan_per_px() * z_m / CHART_TEXELS_PER_PX;
+                let arcmin_per_texel =
+                    (texel_m / design_m).atan() * crate::geometry::ARCMIN_PER_RAD;
+                let width_px = size.map(|s| (s[0] / texel_m).floor() as usize);
+                let spec = chart::ChartSpec {
+                    kind,
+                    arcmin_per_px: arcmin_per_texel,
+                    distance_m: design_m,
+                    lines,
+                    seed: seed.unwrap_or(0),
+                    labels: labels.unwrap_or(true),
+                    width_px,
+                };
+                let drawn =
+                    chart::draw(&spec).map_err(|e| self.err(&at("texture"), e.to_string()))?;
+                let ink = self.color(&at("texture.ink"), ink.unwrap_or([0.0; 3]))?;
+                let paper = self.color(&at("texture.paper"), paper.unwrap_or([1.0; 3]))?;
+                let mut data = Vec::with_capacity(drawn.luminance().len() * 3);
+                for l in drawn.luminance() {
+                    for k in 0..3 {
+                        data.push(ink[k] + (paper[k] - ink[k]) * l);
+                    }
+                }
+                let (cw, ch) = (
+                    drawn.width() as f64 * texel_m,
+                    drawn.height() as f64 * texel_m,
+                );
+                let extent = size.unwrap_or([cw, ch]);
+                let raster = RgbRaster {
+                    width: drawn.width(),
+                    height: drawn.height(),
+                    data,
+                };
+                (
+                    Texture::Raster {
+                        raster: Arc::new(raster),
+                        origin_m: [0.5 * (extent[0] - cw), 0.5 * (extent[1] - ch)],
+                        texel_m: [texel_m; 2],
+                        beyond: Beyond::Color(paper),
+                    },
+                    Some([cw, ch]),
+                )
+            }
+            RawTexture::Image { path } => {
+                let full: PathBuf = self.base.join(&path);
+                let raster = load_image(&full)
+                    .map_err(|e| self.err(&at("texture.path"), format!("{path:?}: {e}")))?;
+                let Some(s) = size else {
+                    return Err(self.err(
+                        &at("size_m"),
+                        "missing: an image texture needs [width, height] in metres".into(),
+                    ));
+                };
+                let texel = [s[0] / raster.width as f64, s[1] / raster.height as f64];
+                (
+                    Texture::Raster {
+                        raster: Arc::new(raster),
+                        origin_m: [0.0, 0.0],
+                        texel_m: texel,
+                        beyond: Beyond::Repeat,
+                    },
+                    None,
+                )
+            }
+        })
+    }
+}
+
+/// sRGB code value (0..1) to linear light (IEC 61966-2-1).
+fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// An image file as linear RGB: 8- and 16-bit files are taken as sRGB-encoded, float files
+/// (EXR) as linear already.
+fn load_image(path: &Path) -> Result<RgbRaster, String> {
+    let img = image::open(path).map_err(|e| e.to_string())?;
+    let linear_already = matches!(
+        img,
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
+    );
+    let rgb = img.to_rgb32f();
+    let (w, h) = rgb.dimensions();
+    let mut data = rgb.into_raw();
+    if !linear_already {
+        data.iter_mut().for_each(|v| *v = srgb_to_linear(*v));
+    }
+    Ok(RgbRaster {
+        width: w as usize,
+        height: h as usize,
+        data,
+    })
+}
