@@ -20,12 +20,14 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Chart(cmd::chart::ChartArgs),
+    Scene(cmd::scene::SceneArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Chart(args) => cmd::chart::run(&args),
+        Command::Scene(args) => cmd::scene::run(&args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));

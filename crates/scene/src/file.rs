@@ -142,7 +142,7 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let line = e
             .span()
-            .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
             .map_or_else(|| "(syntax)".to_string(), |l| format!("line {l}"));
         SceneError {
             file: file.into(),

@@ -126,7 +126,7 @@ impl Surface {
             return None;
         }
         let t = dot(self.normal, sub(self.center_m, origin)) / denom;
-        if !(t > MIN_HIT_DISTANCE_M) || !t.is_finite() {
+        if t.is_nan() || t <= MIN_HIT_DISTANCE_M || !t.is_finite() {
             return None;
         }
         let p = [

@@ -1,0 +1,145 @@
+//! `vsi chart` and `vsi scene` from the command line: outputs, and bad input exiting with 2.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn vsi() -> Command {
+    Command::cargo_bin("vsi").unwrap()
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn chart_writes_the_image_and_its_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.png");
+    vsi()
+        .args([
+            "chart",
+            "--kind",
+            "tumbling-e",
+            "--lines",
+            "1.0:0.5",
+            "--seed",
+            "3",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(png_size(&out).0 > 100);
+    assert!(dir.path().join("c-depth.exr").exists());
+}
+
+#[test]
+fn chart_fov_sets_the_width() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.png");
+    vsi()
+        .args([
+            "chart",
+            "--fov-deg",
+            "20",
+            "--width",
+            "900",
+            "--lines",
+            "1.0:0.0",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(png_size(&out).0, 900);
+}
+
+#[test]
+fn chart_bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.png");
+    let assert = vsi()
+        .args(["chart", "--kind", "jaeger", "-o"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("jaeger") && stderr.lines().count() == 1,
+        "{stderr}"
+    );
+    vsi()
+        .args(["chart", "--lines", "1.0,x", "-o"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn scene_writes_colour_and_depth_and_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
+    let out = dir.path().join("bar.png");
+    let depth = dir.path().join("bar.exr");
+    vsi()
+        .arg("scene")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--depth-out")
+        .arg(&depth)
+        .assert()
+        .success();
+    assert_eq!(png_size(&out), (160, 120));
+    assert!(depth.exists());
+    let reference = dir.path().join("ref.png");
+    vsi()
+        .arg("scene")
+        .arg(&scene)
+        .args([
+            "--eye",
+            "myopia",
+            "--reference",
+            "--pupil-samples",
+            "32",
+            "-o",
+        ])
+        .arg(&reference)
+        .assert()
+        .success();
+    assert_eq!(png_size(&reference), (160, 120));
+}
+
+#[test]
+fn scene_bad_file_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[[object]]\ndistance_m = 1\nsize_m = [1, -3]\n").unwrap();
+    let out = dir.path().join("x.png");
+    let assert = vsi()
+        .arg("scene")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("bad.toml") && stderr.contains("size_m[1]") && stderr.contains("-3"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    let assert = vsi()
+        .arg("scene")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml"))
+        .args(["--eye", "nosuch", "--reference", "-o"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(stderr.contains("nosuch"), "{stderr}");
+}
