@@ -19,13 +19,19 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Eyes: list presets, describe, fit Shack-Hartmann slopes, convert prescriptions.
+    #[command(subcommand)]
+    Eye(cmd::eye::EyeCommand),
+    /// Draw an eye chart at its true angular size, with its depth.
     Chart(cmd::chart::ChartArgs),
+    /// Render a scene file: colour and exact depth, or what an eye sees (pupil-sampling reference).
     Scene(cmd::scene::SceneArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
+        Command::Eye(c) => cmd::eye::run(c),
         Command::Chart(args) => cmd::chart::run(&args),
         Command::Scene(args) => cmd::scene::run(&args),
     };

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
 pub mod chart;
+pub mod eye;
 pub mod output;
 pub mod scene;
