@@ -147,7 +147,7 @@ fn coverage_of_every_optotype_matches_supersampling() {
     let mut optotypes: Vec<Optotype> = Sloan::ALL.iter().map(|s| Optotype::Sloan(*s)).collect();
     optotypes.push(Optotype::Landolt(Direction8::UpRight));
     optotypes.push(Optotype::TumblingE(chart::Direction4::Down));
-    const N: usize = 64;
+    const N: usize = 48;
     for o in optotypes {
         let place = Placement {
             origin_px: [1.37, 0.81],

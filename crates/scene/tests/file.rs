@@ -134,3 +134,37 @@ fn a_chart_texture_has_true_angular_letter_size_at_its_distance() {
     );
     assert!(h > letter_m && h < 2.5 * letter_m, "{h}");
 }
+
+#[test]
+fn an_image_texture_is_read_as_srgb_and_stretched_over_the_rect() {
+    let dir = tempfile::tempdir().unwrap();
+    // Left half sRGB 188 (linear 0.5), right half black.
+    let img = image::RgbImage::from_fn(4, 2, |x, _| {
+        if x < 2 {
+            image::Rgb([188; 3])
+        } else {
+            image::Rgb([0; 3])
+        }
+    });
+    img.save(dir.path().join("tex.png")).unwrap();
+    let text = r#"
+        [view]
+        fov_deg = 10
+        width = 40
+        height = 20
+        supersample = 1
+        [[object]]
+        distance_m = 1.0
+        size_m = [0.1, 0.05]
+        texture = { type = "image", path = "tex.png" }
+    "#;
+    let s = parse(text, "i.toml", "i", dir.path()).unwrap();
+    let out = rasterize(&s);
+    let at = |col: usize| out.rgb[(10 * 40 + col) * 3];
+    // A quarter of the way across the rect is inside the left texels, three quarters the right.
+    let half_w_px = 0.05 / s.view.tan_per_px();
+    let left = (20.0 - 0.5 * half_w_px) as usize;
+    let right = (20.0 + 0.5 * half_w_px) as usize;
+    assert!((at(left) - 0.5).abs() < 0.01, "{}", at(left));
+    assert!(at(right) < 0.01, "{}", at(right));
+}
