@@ -22,6 +22,8 @@ enum Command {
     /// Eyes: list presets, describe, fit Shack-Hartmann slopes, convert prescriptions.
     #[command(subcommand)]
     Eye(cmd::eye::EyeCommand),
+    /// Compute an eye's object-space point spread function.
+    Psf(cmd::psf::PsfArgs),
     /// Draw an eye chart at its true angular size, with its depth.
     Chart(cmd::chart::ChartArgs),
     /// Render a scene file: colour and exact depth, or what an eye sees (pupil-sampling reference).
@@ -32,6 +34,7 @@ fn main() {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Eye(c) => cmd::eye::run(c),
+        Command::Psf(args) => cmd::psf::run(args),
         Command::Chart(args) => cmd::chart::run(&args),
         Command::Scene(args) => cmd::scene::run(&args),
     };

@@ -3,4 +3,5 @@
 pub mod chart;
 pub mod eye;
 pub mod output;
+pub mod psf;
 pub mod scene;
