@@ -26,6 +26,10 @@ enum Command {
     Psf(cmd::psf::PsfArgs),
     /// The picture an eye sees of an image with depth.
     Render(Box<cmd::render::RenderArgs>),
+    /// Draw an eye chart at its true angular size, with its depth.
+    Chart(cmd::chart::ChartArgs),
+    /// Render a scene file: colour and exact depth, or what an eye sees (pupil-sampling reference).
+    Scene(cmd::scene::SceneArgs),
 }
 
 fn main() {
@@ -34,6 +38,8 @@ fn main() {
         Command::Eye(c) => cmd::eye::run(c),
         Command::Psf(args) => cmd::psf::run(args),
         Command::Render(args) => cmd::render::run(&args),
+        Command::Chart(args) => cmd::chart::run(&args),
+        Command::Scene(args) => cmd::scene::run(&args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));
