@@ -6,7 +6,8 @@
 //! formats and NaN in float ones: an error that says how many, unless filling is asked for,
 //! which gives each hole the depth of a nearest valid pixel. A negative value, or a zero
 //! distance in a float format, is an error naming its pixel (row from the top, column from the
-//! left). EXR and colour PFM files give their first channel.
+//! left). OpenEXR files give their `Z` channel (or `depth`, `Y`, `R`, or their only one); colour
+//! PFM files give their first channel.
 
 use std::path::{Path, PathBuf};
 
@@ -130,6 +131,7 @@ pub fn read_depth(path: &Path, opts: &DepthOptions) -> Result<DepthRead, DepthFi
     }
     let raw = match extension(path).as_str() {
         "pfm" => read_pfm(path)?,
+        "exr" => read_exr(path)?,
         "npy" => read_npy_depth(path)?,
         _ => read_image_depth(path)?,
     };
@@ -222,6 +224,36 @@ fn read_image_depth(path: &Path) -> Result<Raw, DepthFileError> {
         height,
         values,
         integer,
+    })
+}
+
+/// Channels tried, in order, for the depth of an OpenEXR file (`vsi scene` and `vsi chart`
+/// write `Z`); a file with one channel gives that channel.
+const EXR_DEPTH_CHANNELS: [&str; 5] = ["Z", "depth", "Y", "R", "distance"];
+
+fn read_exr(path: &Path) -> Result<Raw, DepthFileError> {
+    let img = exr::prelude::read_first_flat_layer_from_file(path)
+        .map_err(|e| format_err(path, format!("cannot read OpenEXR: {e}")))?;
+    let layer = &img.layer_data;
+    let (width, height) = (layer.size.width(), layer.size.height());
+    check_size(path, width as u64, height as u64)?;
+    let list = &layer.channel_data.list;
+    let chosen = EXR_DEPTH_CHANNELS
+        .iter()
+        .find_map(|n| list.iter().find(|c| c.name.to_string() == *n))
+        .or(if list.len() == 1 { list.first() } else { None })
+        .ok_or_else(|| {
+            let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
+            format_err(
+                path,
+                format!("no depth channel (Z, depth, Y or R) among {names:?}"),
+            )
+        })?;
+    Ok(Raw {
+        width,
+        height,
+        values: chosen.sample_data.values_as_f32().map(f64::from).collect(),
+        integer: false,
     })
 }
 
@@ -383,6 +415,23 @@ mod tests {
             msg.contains("row 1, column 1") && msg.contains("-3"),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn a_z_channel_exr_is_read_in_metres() {
+        use exr::prelude::*;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("d.exr");
+        let z = AnyChannel::new("Z", FlatSamples::F32(vec![2.0, f32::INFINITY, 0.5, 4.0]));
+        let layer = Layer::new(
+            (2, 2),
+            LayerAttributes::named("depth"),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(vec![z])),
+        );
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let d = read_depth(&p, &opts(DepthUnit::Meters)).unwrap().depth;
+        assert_eq!(d.diopters(), &[0.5, 0.0, 2.0, 0.25]);
     }
 
     #[test]

@@ -14,13 +14,11 @@
 
 use crate::image::DepthMap;
 
-/// The seed's angular blur step between planes: 1 arcmin in radians.
-pub const THETA_RAD: f64 = 2.91e-4;
-
-/// The seed's plane spacing in diopters for a pupil of `pupil_mm`: `dD = Theta / p`
-/// (0.0485 D at 6 mm), so neighbouring planes' blur disks differ by 1 arcmin.
+/// The seed's plane spacing in diopters for a pupil of `pupil_mm`: `dD = Theta / p` with
+/// `Theta` = 1 arcmin (0.0485 D at 6 mm), so neighbouring planes' blur disks differ by 1
+/// arcmin. The same rule as the PSF stack's ([`optics::psf::stack::default_spacing_d`]).
 pub fn default_spacing_d(pupil_mm: f64) -> f64 {
-    THETA_RAD / (pupil_mm * 1e-3)
+    optics::psf::stack::default_spacing_d(pupil_mm)
 }
 
 /// Planes at constant spacing `spacing_d` from the farthest depth present, covering all
