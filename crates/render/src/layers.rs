@@ -3,14 +3,15 @@
 //! Planes are sorted by dioptric distance, farthest (smallest D) first. A pixel at depth `D`
 //! between planes `k` and `k+1` is split linearly in diopters: weight `1 - t` on plane `k` and
 //! `t = (D - D_k) / (D_{k+1} - D_k)` on plane `k+1`; depths outside the planes go wholly to the
-//! end plane. Compositing far to near with "over" needs opacities, not weights: with
-//! `alpha_k = w_k / (w_0 + ... + w_k)` the "over" of all layers gives back exactly
-//! `sum_k w_k * colour`, so the split is seamless before blurring. For two planes that is
-//! opacity 1 on the far plane `k` and `t` on the near plane `k+1`, which is what
-//! [`Assignment`] stores.
+//! end plane. The two shares must add, not occlude each other, so they stay in one layer: layer
+//! `k` holds the pixels whose far plane is `k` (opacity 1), and the renderer blurs their
+//! `1 - t` share with plane `k`'s PSF and their `t` share with plane `k+1`'s, then adds the
+//! two. Each pixel is so blurred by the PSF interpolated linearly in diopters between its two
+//! planes, and its coverage is blurred once: no seams between planes, and no silhouette made
+//! more opaque by compositing two partial copies of one surface.
 //!
-//! A pixel nearer than plane `k+1` hides layer `k` there (the layer is occluded, not absent):
-//! [`Role::Hidden`].
+//! A pixel whose far plane is nearer than `k` hides layer `k` there (the layer is occluded,
+//! not absent): [`Role::Hidden`].
 
 use crate::image::DepthMap;
 
@@ -46,7 +47,8 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
 /// How a pixel relates to one layer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Role {
-    /// The pixel belongs (partly) to the layer with this opacity.
+    /// The pixel belongs to the layer (opacity 1); the value is its weight `t` on the next
+    /// nearer plane, whose PSF blurs that share of it.
     Visible(f32),
     /// The pixel is nearer than the layer: the layer is behind it.
     Hidden,
@@ -59,7 +61,7 @@ pub enum Role {
 pub struct Assignment {
     /// Index of the pixel's far plane (opacity 1 there).
     pub plane: Vec<u32>,
-    /// Opacity on plane `plane + 1` (0 when the pixel lies on its far plane).
+    /// Weight `t` on plane `plane + 1` (0 when the pixel lies on its far plane).
     pub near_alpha: Vec<f32>,
     /// Number of planes.
     pub planes: usize,
@@ -94,14 +96,11 @@ impl Assignment {
         }
     }
 
-    /// Pixel `i`'s role in layer `k`.
+    /// Pixel `i`'s role in layer `k` (the layer of the pixels whose far plane is `k`).
     pub fn role(&self, i: usize, k: usize) -> Role {
         let p = self.plane[i] as usize;
-        let t = self.near_alpha[i];
         if p == k {
-            Role::Visible(1.0)
-        } else if p + 1 == k && t > 0.0 {
-            Role::Visible(t)
+            Role::Visible(self.near_alpha[i])
         } else if p > k {
             Role::Hidden
         } else {
@@ -113,7 +112,7 @@ impl Assignment {
     /// image; `None` for an empty layer.
     pub fn bounding_boxes(&self, width: usize) -> Vec<Option<Rect>> {
         let mut boxes: Vec<Option<Rect>> = vec![None; self.planes];
-        for (i, (&p, &t)) in self.plane.iter().zip(&self.near_alpha).enumerate() {
+        for (i, &p) in self.plane.iter().enumerate() {
             let (y, x) = (i / width, i % width);
             let mut grow = |k: usize| {
                 let b = boxes[k].get_or_insert(Rect {
@@ -128,9 +127,6 @@ impl Assignment {
                 b.y1 = b.y1.max(y + 1);
             };
             grow(p as usize);
-            if t > 0.0 {
-                grow(p as usize + 1);
-            }
         }
         boxes
     }
@@ -198,26 +194,24 @@ mod tests {
         let a = Assignment::new(&d, &[0.0, 0.5, 1.0]);
         assert_eq!(a.plane, vec![0, 0, 2]);
         assert_eq!(a.near_alpha, vec![0.0, 0.5, 0.0]);
-        assert_eq!(a.role(1, 0), Role::Visible(1.0));
-        assert_eq!(a.role(1, 1), Role::Visible(0.5));
+        assert_eq!(a.role(1, 0), Role::Visible(0.5));
+        assert_eq!(a.role(1, 1), Role::Empty);
         assert_eq!(a.role(2, 1), Role::Hidden);
         assert_eq!(a.role(0, 1), Role::Empty);
+        assert_eq!(a.role(2, 2), Role::Visible(0.0));
     }
 
     #[test]
-    fn over_compositing_the_opacities_gives_back_the_linear_weights() {
-        // Pixel at t = 0.3 between planes 2 and 3: over(far alpha 1, near alpha 0.3).
+    fn a_pixel_between_planes_belongs_to_its_far_plane_with_its_near_weight() {
         let d = DepthMap::from_diopters(1, 1, vec![2.3]).unwrap();
         let a = Assignment::new(&d, &[0.0, 1.0, 2.0, 3.0]);
-        let (far, near) = (0.7f32, 1.0f32); // colours of the two layer copies
-        let Role::Visible(a2) = a.role(0, 2) else {
-            panic!()
+        let Role::Visible(t) = a.role(0, 2) else {
+            panic!("visible in layer 2")
         };
-        let Role::Visible(a3) = a.role(0, 3) else {
-            panic!()
-        };
-        let over = a3 * near + (1.0 - a3) * a2 * far;
-        let linear = 0.7 * far + 0.3 * near;
-        assert!((over - linear).abs() < 1e-6, "{over} {linear}");
+        assert!((t - 0.3).abs() < 1e-6);
+        assert_eq!(a.role(0, 3), Role::Empty);
+        assert_eq!(a.role(0, 1), Role::Hidden);
+        assert_eq!(a.bounding_boxes(1)[2].map(|b| b.width()), Some(1));
+        assert!(a.bounding_boxes(1)[3].is_none());
     }
 }

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use crate::composite::Accumulator;
 use crate::convolve::{Convolver, Kernel, Method};
-use crate::fill::{bilinear_taps, dilate, pull_push};
+use crate::fill::{bilinear_taps, dilate, fill_nearest, pull_push};
 use crate::image::{DepthMap, LinearImage};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor};
 use crate::layers::{Assignment, Rect, Role};
@@ -142,6 +142,8 @@ struct Context<'a> {
     convolver: Convolver,
     diopters: Vec<f64>,
     crop: bool,
+    uses_next: Vec<bool>,
+    depth: &'a [f32],
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
@@ -195,7 +197,24 @@ pub fn render(
         .iter()
         .map(|p| matches!(p.psf, PlanePsf::Mono(_)))
         .collect();
-    let radius: Vec<usize> = kernels.iter().map(|k| k[0].radius()).collect();
+    // Layer k holds the pixels whose far plane is k; those between planes k and k+1 are
+    // blurred partly with plane k+1's PSF too.
+    let mut uses_next = vec![false; planes.len()];
+    for (&p, &t) in assign.plane.iter().zip(&assign.near_alpha) {
+        if t > 0.0 {
+            uses_next[p as usize] = true;
+        }
+    }
+    let radius: Vec<usize> = (0..planes.len())
+        .map(|k| {
+            let r = kernels[k][0].radius();
+            if uses_next[k] {
+                r.max(kernels[k + 1][0].radius())
+            } else {
+                r
+            }
+        })
+        .collect();
     // Fill radius: this plane's kernel radius plus the largest radius of the nearer planes
     // whose layers come within reach of this one (a near object elsewhere in the frame cannot
     // uncover this layer).
@@ -244,6 +263,8 @@ pub fn render(
         convolver: Convolver::new(settings.method),
         diopters,
         crop: settings.crop,
+        uses_next,
+        depth: depth.diopters(),
     };
 
     let todo: Vec<usize> = (0..planes.len())
@@ -280,7 +301,7 @@ pub fn render(
 /// outside it. Sampling outside the frame replicates the frame's edge.
 struct LayerFields {
     region: Rect,
-    fields: [Vec<f32>; 4],
+    fields: Vec<Vec<f32>>,
     frame: (usize, usize),
 }
 
@@ -309,30 +330,32 @@ impl LayerFields {
     /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
     /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
     /// `f > 1` coordinates are in units of blocks.
-    fn extract(&self, x0: isize, y0: isize, w: usize, h: usize, f: usize) -> [Vec<f32>; 4] {
+    fn extract(&self, x0: isize, y0: isize, w: usize, h: usize, f: usize) -> Vec<Vec<f32>> {
         let r = &self.region;
         let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
         let yt = Self::taps(y0, h, f, self.frame.1, r.y0, r.y1);
         let norm = 1.0 / (f * f) as f32;
         let rw = r.width();
-        std::array::from_fn(|fi| {
-            let src = &self.fields[fi];
-            let mut out = vec![0.0f32; w * h];
-            out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
-                for ty in yt[oy * f..][..f].iter().flatten() {
-                    let row = &src[ty * rw..][..rw];
-                    for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
-                        for t in tx.iter().flatten() {
-                            *v += row[*t];
+        (0..self.fields.len())
+            .map(|fi| {
+                let src = &self.fields[fi];
+                let mut out = vec![0.0f32; w * h];
+                out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
+                    for ty in yt[oy * f..][..f].iter().flatten() {
+                        let row = &src[ty * rw..][..rw];
+                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
+                            for t in tx.iter().flatten() {
+                                *v += row[*t];
+                            }
                         }
                     }
-                }
-                if f > 1 {
-                    line.iter_mut().for_each(|v| *v *= norm);
-                }
-            });
-            out
-        })
+                    if f > 1 {
+                        line.iter_mut().for_each(|v| *v *= norm);
+                    }
+                });
+                out
+            })
+            .collect()
     }
 }
 
@@ -355,14 +378,16 @@ impl Context<'_> {
         let (rw, rh) = (region.width(), region.height());
         let mut alpha = vec![0.0f32; rw * rh];
         let mut known = vec![0.0f32; rw * rh];
+        let mut near_t = vec![0.0f32; rw * rh];
         let mut hidden = vec![false; rw * rh];
         let mut colour: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0f32; rw * rh]);
         for ry in 0..rh {
             for rx in 0..rw {
                 let (i, j) = ((region.y0 + ry) * w + region.x0 + rx, ry * rw + rx);
                 match self.assign.role(i, k) {
-                    Role::Visible(a) => {
-                        alpha[j] = a;
+                    Role::Visible(t) => {
+                        alpha[j] = 1.0;
+                        near_t[j] = t;
                         known[j] = 1.0;
                         for (c, col) in colour.iter_mut().enumerate() {
                             col[j] = self.image.channel(c)[i];
@@ -374,9 +399,28 @@ impl Context<'_> {
             }
         }
         if fr > 0 && hidden.iter().any(|&v| v) {
+            // The hidden part continues the visible one in colour (pull-push) and in its share
+            // of the next plane's PSF (the nearest visible pixel's), so that the blur does not
+            // change where the layer's visible pixels end.
             let [c0, c1, c2] = &mut colour;
             pull_push(rw, rh, &mut [c0, c1, c2], &known);
             let visible: Vec<bool> = known.iter().map(|&v| v > 0.0).collect();
+            let mut nearest_t = near_t.clone();
+            fill_nearest(rw, rh, &mut nearest_t, &visible);
+            // Where the hidden surface is this layer's own continuation (a slope running on
+            // under nearer layers), its depth gives the share directly; allow up to one plane
+            // beyond the nearest visible pixel's share, so a distant occluder does not count.
+            if self.uses_next[k] {
+                let (dk, dn) = (self.diopters[k], self.diopters[k + 1]);
+                for j in 0..rw * rh {
+                    if hidden[j] {
+                        let (ry, rx) = (j / rw, j % rw);
+                        let d = self.depth[(region.y0 + ry) * w + region.x0 + rx] as f64;
+                        let own = ((d - dk) / (dn - dk)) as f32;
+                        near_t[j] = own.clamp(nearest_t[j], nearest_t[j] + 1.0);
+                    }
+                }
+            }
             let near = dilate(rw, rh, &visible, fr);
             for j in 0..rw * rh {
                 if hidden[j] && near[j] {
@@ -409,47 +453,86 @@ impl Context<'_> {
             }
             out
         };
-        let pre: [Vec<f32>; 3] = std::array::from_fn(|c| {
+        // Premultiplied colour and opacity, split into the part blurred with this plane's
+        // PSF, (1 - t), and the part blurred with the next nearer plane's, t.
+        let mut fields: Vec<Vec<f32>> = Vec::with_capacity(8);
+        let premult = |c: usize| -> Vec<f32> {
             let p: Vec<f32> = colour[c].iter().zip(&alpha).map(|(v, a)| v * a).collect();
             cut(&p)
-        });
-        let [p0, p1, p2] = pre;
+        };
+        let whole: Vec<Vec<f32>> = vec![premult(0), premult(1), premult(2), cut(&alpha)];
+        let t = cut(&near_t);
+        if self.uses_next[k] {
+            for f in &whole {
+                fields.push(f.iter().zip(&t).map(|(v, t)| v * (1.0 - t)).collect());
+            }
+            for f in &whole {
+                fields.push(f.iter().zip(&t).map(|(v, t)| v * t).collect());
+            }
+        } else {
+            fields = whole;
+        }
         LayerFields {
             region: shrunk,
-            fields: [p0, p1, p2, cut(&alpha)],
+            fields,
             frame: (w, h),
         }
     }
 
-    /// The convolution jobs for a layer: outputs are colour R G B, then coverage R (G B).
+    /// Whether layer `k` needs one kernel for all channels.
+    fn mono_layer(&self, k: usize) -> bool {
+        self.mono[k] && (!self.uses_next[k] || self.mono[k + 1])
+    }
+
+    /// The kernels of layer `k` (this plane's, then the next plane's when used), padded to
+    /// one radius.
+    fn layer_kernels(&self, k: usize) -> Vec<Kernel> {
+        let nk = if self.mono_layer(k) { 1 } else { 3 };
+        let mut ks: Vec<Kernel> = self.kernels[k][..nk].to_vec();
+        if self.uses_next[k] {
+            ks.extend(self.kernels[k + 1][..nk].iter().cloned());
+        }
+        let r = ks.iter().map(Kernel::radius).max().unwrap_or(0);
+        ks.iter().map(|kk| kk.padded(r)).collect()
+    }
+
+    /// The convolution jobs for a layer: outputs are colour R G B, then coverage R (G B);
+    /// with a next plane, the same again for the part blurred by its kernels.
     fn jobs(&self, k: usize) -> Vec<(usize, usize)> {
-        if self.mono[k] {
+        let base: Vec<(usize, usize)> = if self.mono_layer(k) {
             vec![(0, 0), (1, 0), (2, 0), (3, 0)]
         } else {
             vec![(0, 0), (1, 1), (2, 2), (3, 0), (3, 1), (3, 2)]
+        };
+        let nk = if self.mono_layer(k) { 1 } else { 3 };
+        let mut jobs = base.clone();
+        if self.uses_next[k] {
+            jobs.extend(base.iter().map(|&(f, kk)| (f + 4, kk + nk)));
         }
+        jobs
     }
 
     fn blur_layer(&self, k: usize) -> Blurred {
         let (w, h) = (self.image.width(), self.image.height());
         let lf = self.layer_fields(k);
-        let r = self.kernels[k][0].radius();
+        let kernels = self.layer_kernels(k);
+        let r = kernels[0].radius();
         let out = lf.region.grown_clipped(r, w, h);
-        let f = self.reduce[k];
+        let f = if self.uses_next[k] {
+            self.reduce[k].min(self.reduce[k + 1])
+        } else {
+            self.reduce[k]
+        };
         let jobs = self.jobs(k);
-        let nk = if self.mono[k] { 1 } else { 3 };
         let results: Vec<Vec<f32>> = if f == 1 {
             let (iw, ih) = (out.width() + 2 * r, out.height() + 2 * r);
             let (x0, y0) = (out.x0 as isize - r as isize, out.y0 as isize - r as isize);
             let input = lf.extract(x0, y0, iw, ih, 1);
             let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
-            let ks: Vec<&Kernel> = self.kernels[k][..nk].iter().collect();
+            let ks: Vec<&Kernel> = kernels.iter().collect();
             self.convolver.convolve_valid(iw, ih, &fields, &ks, &jobs)
         } else {
-            let coarse: Vec<Kernel> = self.kernels[k][..nk]
-                .iter()
-                .map(|kk| coarse_kernel(kk, f))
-                .collect();
+            let coarse: Vec<Kernel> = kernels.iter().map(|kk| coarse_kernel(kk, f)).collect();
             let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
             let coarse: Vec<Kernel> = coarse.iter().map(|kk| kk.padded(rc)).collect();
             // Coarse output cells covering the output region with one cell to spare for
@@ -470,9 +553,17 @@ impl Context<'_> {
                 .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))
                 .collect()
         };
+        let mut results = results;
+        if self.uses_next[k] {
+            let half = results.len() / 2;
+            let second = results.split_off(half);
+            for (a, b) in results.iter_mut().zip(second) {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+            }
+        }
         let mut it = results.into_iter();
         let colour: [Vec<f32>; 3] = std::array::from_fn(|_| it.next().expect("three colours"));
-        let coverage: [Vec<f32>; 3] = if self.mono[k] {
+        let coverage: [Vec<f32>; 3] = if self.mono_layer(k) {
             let a = it.next().expect("coverage");
             [a.clone(), a.clone(), a]
         } else {

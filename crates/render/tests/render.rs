@@ -108,7 +108,9 @@ fn tilted_uniform_plane_has_no_seams() {
             planes.len()
         );
         assert!(dev < 0.005, "{dev}");
-        assert!(lo > 0.995 && hi < 1.005, "{lo} {hi}");
+        // Before normalisation the coverage wobbles where neighbouring planes' PSFs differ
+        // most (near focus, sub-pixel disks against 3-pixel ones); normalisation removes it.
+        assert!(lo > 0.965 && hi < 1.01, "{lo} {hi}");
     }
 }
 
@@ -222,6 +224,50 @@ fn blurred_near_bar_shows_the_wall_behind_its_edges() {
         }
     }
     eprintln!("blurred bar over wall: max error {worst:.2e}");
+    assert!(worst < 2e-3, "{worst}");
+}
+
+/// Regression: a near bar whose depth lies between two planes was composited as two partial
+/// copies, one over the other, so its blurred silhouette came out too opaque (the wall behind
+/// showed through too little). Its edge must equal the blur by the PSF interpolated half way.
+#[test]
+fn split_near_bar_edge_is_not_doubly_opaque() {
+    let (w, h) = (200, 40);
+    let (bar, wall) = ([0.9f32, 0.1, 0.1], [0.1f32, 0.1, 0.9]);
+    let (img, _) = bar_scene(w, h, bar, wall);
+    let dd = 0.1;
+    let bar_d = 0.5 + 25.5 * dd;
+    let on_bar = |i: usize| (w / 2 - 10..w / 2 + 10).contains(&(i % w));
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| if on_bar(i) { bar_d as f32 } else { 0.5 })
+        .collect();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    let planes_d = plan_planes(&depth, dd);
+    assert_eq!(planes_d.len(), 3, "{planes_d:?}");
+    let planes = defocus_planes(&planes_d, PUPIL_MM, 0.5, ARCMIN);
+    let full = RenderSettings {
+        reduce_tolerance: 0.0,
+        ..RenderSettings::default()
+    };
+    let out = render(&img, &depth, &planes, &full, &quiet).unwrap();
+    let psf = |i: usize| match &planes[i].psf {
+        PlanePsf::Mono(p) => p.clone(),
+        PlanePsf::Rgb(_) => unreachable!(),
+    };
+    let (k1, k2) = (psf(1), psf(2));
+    let mask: Vec<f32> = (0..w * h).map(|i| f32::from(on_bar(i))).collect();
+    let row = h / 2;
+    let mut worst: f64 = 0.0;
+    for col in 0..w {
+        let t = (bar_d - planes_d[1]) / (planes_d[2] - planes_d[1]);
+        let a = (1.0 - t) * convolve_at(&mask, w, h, &k1, row, col)
+            + t * convolve_at(&mask, w, h, &k2, row, col);
+        for c in 0..3 {
+            let want = a * bar[c] as f64 + (1.0 - a) * wall[c] as f64;
+            worst = worst.max((out.image.channel(c)[row * w + col] as f64 - want).abs());
+        }
+    }
+    eprintln!("split bar over wall: max error {worst:.2e}");
     assert!(worst < 2e-3, "{worst}");
 }
 
