@@ -9,9 +9,11 @@
 //! 2. Hidden pixels (a nearer surface in front) within `R_k` of visible ones are given opacity
 //!    1 and colours from pull-push of the visible ones ([`crate::fill`]): behind a near object
 //!    the far layer continues, so its blur pulls in plausible colour, not black.
-//! 3. Colour (premultiplied) and opacity are convolved with the plane's kernel over that region
-//!    grown by `r_k`, the scene extended beyond the frame by edge replication (so the frame does
-//!    not darken at its edges).
+//! 3. Colour (premultiplied) and opacity are convolved over that region grown by `r_k`, the
+//!    share `1 - t` of each pixel with this plane's kernel and the share `t` with the next
+//!    plane's (see [`crate::layers`]), and added; the scene is extended beyond the frame by edge
+//!    replication (so the frame does not darken at its edges). Hidden pixels take `t` from
+//!    their own depth, within one plane of the nearest visible pixel's.
 //! 4. The result is put "over" the layers behind it; at the end colour is divided by coverage.
 //!
 //! Reduced resolution: when a render has more than one plane and a kernel is wide and smooth,
