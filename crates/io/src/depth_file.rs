@@ -131,6 +131,7 @@ pub fn read_depth(path: &Path, opts: &DepthOptions) -> Result<DepthRead, DepthFi
     let raw = match extension(path).as_str() {
         "pfm" => read_pfm(path)?,
         "npy" => read_npy_depth(path)?,
+        "exr" => read_exr_depth(path)?,
         _ => read_image_depth(path)?,
     };
     to_diopters(path, raw, opts)
@@ -222,6 +223,56 @@ fn read_image_depth(path: &Path) -> Result<Raw, DepthFileError> {
         height,
         values,
         integer,
+    })
+}
+
+/// EXR channels that hold depth, in the order they are preferred: `Z` is the OpenEXR
+/// convention (and what `vsi scene` and `vsi chart` write), then common alternatives.
+const EXR_DEPTH_CHANNELS: [&str; 5] = ["Z", "depth", "Y", "R", "distance"];
+
+/// Reads depth from an OpenEXR file's first layer: a channel of [`EXR_DEPTH_CHANNELS`], or the
+/// only channel there is. The `image` crate reads RGB(A) EXR only, so single-channel depth,
+/// the usual way depth is stored, goes through `exr` directly.
+fn read_exr_depth(path: &Path) -> Result<Raw, DepthFileError> {
+    use exr::prelude::{read, ReadChannels as _, ReadLayers as _};
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| format_err(path, e.to_string()))?;
+    let layer = &image.layer_data;
+    let (width, height) = (layer.size.width(), layer.size.height());
+    crate::image_file::check_size(path, width as u64, height as u64)?;
+    let channels = &layer.channel_data.list;
+    let name_of = |c: &exr::prelude::AnyChannel<exr::prelude::FlatSamples>| c.name.to_string();
+    let chosen = EXR_DEPTH_CHANNELS
+        .iter()
+        .find_map(|want| channels.iter().find(|c| name_of(c) == *want))
+        .or(if channels.len() == 1 {
+            channels.first()
+        } else {
+            None
+        })
+        .ok_or_else(|| {
+            let names: Vec<String> = channels.iter().map(name_of).collect();
+            format_err(
+                path,
+                format!(
+                    "no depth channel: expected one of {} (or a single channel), found {}",
+                    EXR_DEPTH_CHANNELS.join(", "),
+                    names.join(", ")
+                ),
+            )
+        })?;
+    let values: Vec<f64> = chosen.sample_data.values_as_f32().map(f64::from).collect();
+    Ok(Raw {
+        width,
+        height,
+        values,
+        integer: false,
     })
 }
 
@@ -383,6 +434,29 @@ mod tests {
             msg.contains("row 1, column 1") && msg.contains("-3"),
             "{msg}"
         );
+    }
+
+    /// `vsi scene --depth-out` writes a one-channel `Z` EXR, which the `image` crate cannot
+    /// read ("does not contain non-deep rgb channels"); `vsi render` refused it.
+    #[test]
+    fn a_single_channel_z_exr_is_read() {
+        use exr::prelude::*;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("depth.exr");
+        let z = vec![0.5f32, 2.0, f32::INFINITY, 4.0, 1.0, 0.25];
+        let layer = Layer::new(
+            (3, 2),
+            LayerAttributes::named("depth"),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
+                "Z",
+                FlatSamples::F32(z),
+            )])),
+        );
+        Image::from_layer(layer).write().to_file(&p).unwrap();
+        let d = read_depth(&p, &opts(DepthUnit::Meters)).unwrap().depth;
+        assert_eq!((d.width(), d.height()), (3, 2));
+        assert_eq!(d.diopters(), &[2.0, 0.5, 0.0, 0.25, 1.0, 4.0]);
     }
 
     #[test]
