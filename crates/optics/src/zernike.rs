@@ -93,8 +93,13 @@ impl Mode {
 
     /// The mode of ANSI index `j`.
     pub fn from_ansi(j: usize) -> Result<Mode, IndexError> {
+        if j >= term_count(MAX_RADIAL_ORDER) {
+            return Err(IndexError::OrderTooHigh {
+                n: order_of_index(j),
+            });
+        }
         // n is the largest order whose first index n(n+1)/2 is <= j; integer search avoids
-        // the rounding of the closed form for large j.
+        // the rounding of the closed form.
         let mut n: usize = 0;
         while (n + 1) * (n + 2) / 2 <= j {
             n += 1;
@@ -114,6 +119,11 @@ impl Mode {
         if j == 0 {
             return Err(IndexError::ZeroIndex {
                 ordering: Ordering::Noll,
+            });
+        }
+        if j > term_count(MAX_RADIAL_ORDER) {
+            return Err(IndexError::OrderTooHigh {
+                n: order_of_index(j - 1),
             });
         }
         let mut n: u32 = 0;
@@ -215,6 +225,14 @@ impl fmt::Display for Mode {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "Z({}, {})", self.n, self.m)
     }
+}
+
+/// Radial order of the 0-based single index `j` by the closed form
+/// `n = ceil((-3 + sqrt(9 + 8j)) / 2)`, saturating; only for reporting an index that is out of
+/// range, where the integer search would overflow.
+fn order_of_index(j: usize) -> u32 {
+    let n = ((-3.0 + (9.0 + 8.0 * j as f64).sqrt()) / 2.0).ceil();
+    n.min(u32::MAX as f64) as u32
 }
 
 /// Number of ANSI terms `j = 0 .. count` that complete radial order `n`: `(n+1)(n+2)/2`.
@@ -514,6 +532,44 @@ mod tests {
         assert!(Mode::from_noll(0).is_err());
         assert!(Mode::from_fringe(0).is_err());
         assert!(Mode::from_ansi(term_count(MAX_RADIAL_ORDER)).is_err());
+    }
+
+    /// `from_ansi(usize::MAX)` overflowed `(n+1)(n+2)` in its search (a panic in debug
+    /// builds, a near-endless loop in release), and `from_noll` truncated `j` to `u32`; an
+    /// eye file key of 18446744073709551615 crashed `vsi eye info`.
+    #[test]
+    fn huge_indices_are_refused_without_overflow() {
+        for j in [
+            usize::MAX,
+            usize::MAX / 2,
+            1 << 40,
+            (1 << 32) + 5,
+            u32::MAX as usize,
+        ] {
+            for ordering in [Ordering::Ansi, Ordering::Noll, Ordering::Fringe] {
+                assert!(Mode::from_index(j, ordering).is_err(), "{ordering} {j}");
+            }
+        }
+        assert_eq!(
+            Mode::from_ansi(term_count(MAX_RADIAL_ORDER)),
+            Err(IndexError::OrderTooHigh {
+                n: MAX_RADIAL_ORDER + 1
+            })
+        );
+        assert_eq!(
+            Mode::from_noll(term_count(MAX_RADIAL_ORDER) + 1),
+            Err(IndexError::OrderTooHigh {
+                n: MAX_RADIAL_ORDER + 1
+            })
+        );
+        // The last index of the supported set is still a mode in both orderings.
+        let last = term_count(MAX_RADIAL_ORDER);
+        assert_eq!(Mode::from_ansi(last - 1).unwrap().n, MAX_RADIAL_ORDER);
+        assert_eq!(Mode::from_noll(last).unwrap().n, MAX_RADIAL_ORDER);
+        assert_eq!(
+            Mode::from_ansi(1 << 40),
+            Err(IndexError::OrderTooHigh { n: 1_482_909 })
+        );
     }
 
     #[test]
