@@ -233,13 +233,14 @@ pub fn read_eye_file(path: &Path) -> Result<Eye, EyeFileError> {
 
 /// An eye from JSON text; `path` names the source in errors.
 pub fn parse_eye_json(text: &str, path: &Path) -> Result<Eye, EyeFileError> {
-    let value: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| EyeFileError::Syntax {
-            path: path.to_path_buf(),
-            format: "JSON",
-            message: e.to_string(),
-        })?;
-    Reader { path }.eye(&Raw::from_json(&value))
+    // Parsed straight into `Raw` (not `serde_json::Value`, which keeps the last of two equal
+    // keys) so that a repeated field is refused instead of silently overriding the first.
+    let value: Raw = serde_json::from_str(text).map_err(|e| EyeFileError::Syntax {
+        path: path.to_path_buf(),
+        format: "JSON",
+        message: e.to_string(),
+    })?;
+    Reader { path }.eye(&value)
 }
 
 /// An eye from TOML text; `path` names the source in errors.
@@ -263,22 +264,6 @@ enum Raw {
 }
 
 impl Raw {
-    fn from_json(v: &serde_json::Value) -> Raw {
-        use serde_json::Value as V;
-        match v {
-            V::Number(n) => n.as_f64().map_or(Raw::Other("number"), Raw::Number),
-            V::String(s) => Raw::Text(s.clone()),
-            V::Array(a) => Raw::List(a.iter().map(Raw::from_json).collect()),
-            V::Object(o) => Raw::Table(
-                o.iter()
-                    .map(|(k, v)| (k.clone(), Raw::from_json(v)))
-                    .collect(),
-            ),
-            V::Bool(_) => Raw::Other("a boolean"),
-            V::Null => Raw::Other("null"),
-        }
-    }
-
     fn from_toml(v: &toml::Value) -> Raw {
         use toml::Value as V;
         match v {
@@ -304,6 +289,69 @@ impl Raw {
             Raw::Table(_) => "an object".into(),
             Raw::Other(what) => (*what).into(),
         }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Raw {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Raw, D::Error> {
+        deserializer.deserialize_any(RawVisitor)
+    }
+}
+
+/// Builds a [`Raw`] from JSON, refusing an object that repeats a key.
+struct RawVisitor;
+
+impl<'de> serde::de::Visitor<'de> for RawVisitor {
+    type Value = Raw;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_bool<E>(self, _: bool) -> Result<Raw, E> {
+        Ok(Raw::Other("a boolean"))
+    }
+
+    fn visit_i64<E>(self, v: i64) -> Result<Raw, E> {
+        Ok(Raw::Number(v as f64))
+    }
+
+    fn visit_u64<E>(self, v: u64) -> Result<Raw, E> {
+        Ok(Raw::Number(v as f64))
+    }
+
+    fn visit_f64<E>(self, v: f64) -> Result<Raw, E> {
+        Ok(Raw::Number(v))
+    }
+
+    fn visit_str<E>(self, v: &str) -> Result<Raw, E> {
+        Ok(Raw::Text(v.to_string()))
+    }
+
+    fn visit_unit<E>(self) -> Result<Raw, E> {
+        Ok(Raw::Other("null"))
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Raw, A::Error> {
+        let mut items = Vec::new();
+        while let Some(item) = seq.next_element()? {
+            items.push(item);
+        }
+        Ok(Raw::List(items))
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Raw, A::Error> {
+        let mut table = BTreeMap::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if table.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!(
+                    "key `{key}` appears twice"
+                )));
+            }
+            let value = map.next_value()?;
+            table.insert(key, value);
+        }
+        Ok(Raw::Table(table))
     }
 }
 

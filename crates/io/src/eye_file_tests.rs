@@ -253,3 +253,81 @@ fn a_failed_write_leaves_nothing() {
     assert!(matches!(err, EyeFileError::Write(_)));
     assert!(!out.exists());
 }
+
+/// serde_json's `Value` keeps the last of two equal keys, so a file giving
+/// `pupil_diameter_mm` twice (or coefficient `"4"` twice) was read with the second value
+/// and no word of the first.
+#[test]
+fn duplicated_json_keys_are_refused() {
+    for (text, key) in [
+        (
+            r#"{"pupil_diameter_mm": 6, "pupil_diameter_mm": 3, "wavelength_nm": 555, "zernike_um": []}"#,
+            "pupil_diameter_mm",
+        ),
+        (
+            r#"{"pupil_diameter_mm": 6, "wavelength_nm": 555, "zernike_um": {"4": 1, "4": 2}}"#,
+            "4",
+        ),
+    ] {
+        let err = parse_eye_json(text, p()).unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, EyeFileError::Syntax { .. }), "{msg}");
+        assert!(
+            msg.starts_with("eye.json: ") && msg.contains(&format!("key `{key}` appears twice")),
+            "{msg}"
+        );
+        assert!(msg.contains("line 1") && !msg.contains('\n'), "{msg}");
+    }
+    // Equal keys in different objects are fine, and every JSON value kind still reads.
+    let e = parse_eye_json(
+        r#"{"pupil_diameter_mm": 6, "wavelength_nm": 555, "name": "4",
+            "zernike_um": {"4": 1, "12": -0.25, "3": 18446744073709551615}}"#,
+        p(),
+    )
+    .unwrap();
+    assert_eq!(e.wavefront.coefficient_um(12), -0.25);
+    assert_eq!(e.wavefront.coefficient_um(3), 18446744073709551615.0);
+    for (text, field) in [
+        (r#"{"pupil_diameter_mm": true}"#, "pupil_diameter_mm"),
+        (r#"{"pupil_diameter_mm": null}"#, "pupil_diameter_mm"),
+        (r#"{"pupil_diameter_mm": [6]}"#, "pupil_diameter_mm"),
+        (r#"{"pupil_diameter_mm": {"a": 6}}"#, "pupil_diameter_mm"),
+        ("[1, 2]", "(top level)"),
+        ("6", "(top level)"),
+    ] {
+        assert_eq!(field_of(parse_eye_json(text, p()).unwrap_err()), field);
+    }
+}
+
+/// An index near `usize::MAX` overflowed the order search in `Mode::from_ansi` and
+/// `Mode::from_noll`: `vsi eye info` panicked instead of naming the field.
+#[test]
+fn huge_zernike_index_is_an_error_not_a_panic() {
+    for ordering in ["ansi", "noll"] {
+        for key in ["18446744073709551615", "4294967295", "4294967301"] {
+            let text = format!(
+                r#"{{"pupil_diameter_mm": 6, "wavelength_nm": 555, "ordering": "{ordering}",
+                    "zernike_um": {{"{key}": 1}}}}"#
+            );
+            let err = parse_eye_json(&text, p()).unwrap_err();
+            assert!(err.to_string().contains("out of range"), "{err}");
+            assert_eq!(field_of(err), format!("zernike_um.{key}"));
+        }
+    }
+    let params = CsvEyeParams {
+        pupil_diameter_mm: 6.0,
+        wavelength_nm: 555.0,
+        ordering: Ordering::Noll,
+    };
+    let msg = parse_eye_csv(
+        "j,c_um\n18446744073709551615,1\n",
+        Path::new("c.csv"),
+        params,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        msg.contains("c.csv: line 2") && msg.contains("out of range"),
+        "{msg}"
+    );
+}
