@@ -159,6 +159,12 @@ pub fn resolve_eye_with(spec: &str, csv: Option<CsvEyeParams>) -> Result<Eye, Ey
             read_eye_file(path)
         };
     }
+    if path.is_dir() {
+        return Err(EyeFileError::Read {
+            path: path.to_path_buf(),
+            source: std::io::Error::other("is a directory, not an eye file"),
+        });
+    }
     let looks_like_path = spec.contains(['/', '\\', '.']);
     if looks_like_path || path.exists() {
         return Err(EyeFileError::NotFound {

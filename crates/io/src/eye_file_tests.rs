@@ -331,3 +331,16 @@ fn huge_zernike_index_is_an_error_not_a_panic() {
         "{msg}"
     );
 }
+
+/// A directory given as the eye was reported as "no such eye file", which is false and
+/// sends the user looking for a typo.
+#[test]
+fn a_directory_as_the_eye_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("eye.json");
+    std::fs::create_dir(&sub).unwrap();
+    let err = resolve_eye(sub.to_str().unwrap()).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, EyeFileError::Read { .. }), "{msg}");
+    assert!(msg.contains("is a directory"), "{msg}");
+}
