@@ -32,7 +32,18 @@ enum Command {
     Scene(cmd::scene::SceneArgs),
 }
 
+/// Restores the default SIGPIPE action, so that `vsi ... | head` ends quietly as other Unix
+/// tools do; Rust ignores SIGPIPE and `println!` then panics on the closed pipe.
+fn reset_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid action.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    reset_sigpipe();
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Eye(c) => cmd::eye::run(c),

@@ -538,9 +538,23 @@ fn rescale(a: RescaleArgs) -> Result<()> {
     Ok(())
 }
 
+/// Most lenslets `vsi eye slopes` generates (a 1000 x 1000 grid).
+const MAX_GENERATED_LENSLETS: usize = 1_000_000;
+
 fn write_slopes(a: SlopesArgs) -> Result<()> {
     let eye = a.eye.resolve()?;
     let pitch_mm = positive("--lenslet-mm", a.lenslet_mm)?;
+    // Real sensors have a few hundred to a few thousand lenslets; the cap keeps a typo such as
+    // 0.001 mm from asking for millions of lenslets and gigabytes.
+    let across = eye.wavefront.pupil_diameter_mm() / pitch_mm;
+    if across * across > MAX_GENERATED_LENSLETS as f64 {
+        bail!(
+            "--lenslet-mm {pitch_mm}: a {} mm pupil would hold about {:.0} lenslets, more than the \
+             {MAX_GENERATED_LENSLETS} this command writes",
+            eye.wavefront.pupil_diameter_mm(),
+            across * across * std::f64::consts::FRAC_PI_4
+        );
+    }
     let centres = fit::square_grid(eye.wavefront.pupil_diameter_mm(), pitch_mm);
     if centres.is_empty() {
         bail!(
