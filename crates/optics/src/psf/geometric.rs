@@ -33,8 +33,6 @@ pub const SEED: u64 = 0x5653_495f_5053_4621;
 const SUBPIXEL_STEPS: u32 = 1024;
 /// Quantisation of a ray's Stiles-Crawford weight (1.0 = this many units).
 const WEIGHT_UNITS: f64 = 4096.0;
-/// Rays handled by one parallel work item.
-const CHUNK_RAYS: usize = 1 << 15;
 
 /// SplitMix64: a fast, well-mixed 64-bit hash used as a counter-based random source.
 fn splitmix64(mut z: u64) -> u64 {
@@ -66,7 +64,7 @@ fn concentric(u: f64, v: f64) -> (f64, f64) {
 }
 
 /// Pupil sample point `(x, y)` in mm for cell `(i, j)` of an `n x n` stratification.
-pub(crate) fn sample_point(i: usize, j: usize, n: usize, radius_mm: f64) -> (f64, f64) {
+pub fn sample_point(i: usize, j: usize, n: usize, radius_mm: f64) -> (f64, f64) {
     let (a, b) = jitter((i * n + j) as u64);
     let u = -1.0 + 2.0 * (j as f64 + a) / n as f64;
     let v = -1.0 + 2.0 * (i as f64 + b) / n as f64;
@@ -81,6 +79,51 @@ struct Ray {
     ay: f32,
     bx: f32,
     by: f32,
+}
+
+/// Shift that makes every window position positive before truncation (pixels).
+const FLOOR_SHIFT: f32 = 1024.0;
+
+/// Where a splat puts rays: padded grid side `m`, centre offset, pixel scale, vergence.
+struct SplatGeometry {
+    offset: f32,
+    inv_s: f32,
+    v: f32,
+    m: usize,
+}
+
+/// Splats `rays` into the padded grid with area (bilinear) weights; `weight(k)` is ray `k`'s
+/// quantised intensity weight.
+#[inline]
+fn splat(grid: &mut [u64], rays: &[Ray], g: &SplatGeometry, weight: impl Fn(usize) -> u64) {
+    let steps = SUBPIXEL_STEPS as f32;
+    let s = SUBPIXEL_STEPS as u64;
+    // A ray touches the window when its box's lower-left pixel is in 0 ..= m - 2.
+    let limit = (g.m - 1) as u32;
+    let m = g.m;
+    for (k, r) in rays.iter().enumerate() {
+        let fx = g.offset + (r.ax + r.bx * g.v) * g.inv_s;
+        let fy = g.offset + (r.ay + r.by * g.v) * g.inv_s;
+        // floor() is a library call on baseline x86-64; truncating a shifted positive
+        // value is the same floor for every position that can touch the window (NaN and
+        // far-away values land at negative indices and are skipped).
+        let ix = (fx + FLOOR_SHIFT) as i32 - FLOOR_SHIFT as i32;
+        let iy = (fy + FLOOR_SHIFT) as i32 - FLOOR_SHIFT as i32;
+        if ix as u32 >= limit || iy as u32 >= limit {
+            continue;
+        }
+        let tx = ((fx - ix as f32) * steps + 0.5) as i32 as u64;
+        let ty = ((fy - iy as f32) * steps + 0.5) as i32 as u64;
+        let w = weight(k);
+        let (wx0, wx1) = ((s - tx) * w, tx * w);
+        let (wy0, wy1) = (s - ty, ty);
+        let i = iy as usize * m + ix as usize;
+        let cell = &mut grid[i..i + m + 2];
+        cell[0] += wx0 * wy0;
+        cell[1] += wx1 * wy0;
+        cell[m] += wx0 * wy1;
+        cell[m + 1] += wx1 * wy1;
+    }
 }
 
 /// The ray table of one wavefront: slopes computed once, splatted at any vergence.
@@ -194,64 +237,49 @@ impl RaySet {
 
     /// Splats every ray at defocus vergence `v_d` (diopters) into a `size x size` grid of
     /// `mrad_per_px`; returns the integer histogram and the units that fell outside.
+    ///
+    /// The rays are cut into one contiguous part per worker, each splatted into its own grid
+    /// with a one-pixel border (so the four taps of any ray that touches the window need no
+    /// per-tap bounds logic); the grids are then summed and the border dropped.
     pub fn histogram(&self, size: usize, mrad_per_px: f64, v_d: f64) -> (Vec<u64>, u64) {
-        let c = (size / 2) as f32;
-        let inv_s = (1.0 / mrad_per_px) as f32;
-        let v = v_d as f32;
-        let n = size as i64;
-        let steps = SUBPIXEL_STEPS as f32;
-        let uniform = WEIGHT_UNITS as u64;
-        let grid = self
+        let m = size + 2;
+        let parts = rayon::current_num_threads().max(1);
+        let per = self.rays.len().div_ceil(parts).max(1);
+        let geometry = SplatGeometry {
+            // Pixel i of the window is at padded index i + 1; pixel centres are integers.
+            offset: (size / 2 + 1) as f32,
+            inv_s: (1.0 / mrad_per_px) as f32,
+            v: v_d as f32,
+            m,
+        };
+        let grids: Vec<Vec<u64>> = self
             .rays
-            .par_chunks(CHUNK_RAYS)
+            .par_chunks(per)
             .enumerate()
-            .fold(
-                || vec![0u64; size * size],
-                |mut grid, (chunk, rays)| {
-                    let base = chunk * CHUNK_RAYS;
-                    for (k, r) in rays.iter().enumerate() {
-                        let fx = c + (r.ax + r.bx * v) * inv_s;
-                        let fy = c + (r.ay + r.by * v) * inv_s;
-                        let x0 = fx.floor();
-                        let y0 = fy.floor();
-                        let tx = ((fx - x0) * steps + 0.5) as u64;
-                        let ty = ((fy - y0) * steps + 0.5) as u64;
-                        let (ix, iy) = (x0 as i64, y0 as i64);
-                        if ix < -1 || iy < -1 || ix >= n || iy >= n {
-                            continue;
-                        }
-                        let w = match &self.weights {
-                            Some(q) => q[base + k] as u64,
-                            None => uniform,
-                        };
-                        let s = SUBPIXEL_STEPS as u64;
-                        let wx = [(s - tx) * w, tx * w];
-                        let wy = [s - ty, ty];
-                        for (dy, wyv) in wy.iter().enumerate() {
-                            let row = iy + dy as i64;
-                            if row < 0 || row >= n || *wyv == 0 {
-                                continue;
-                            }
-                            for (dx, wxv) in wx.iter().enumerate() {
-                                let col = ix + dx as i64;
-                                if col >= 0 && col < n {
-                                    grid[(row * n + col) as usize] += wxv * wyv;
-                                }
-                            }
-                        }
+            .map(|(p, rays)| {
+                let mut grid = vec![0u64; m * m];
+                match &self.weights {
+                    None => splat(&mut grid, rays, &geometry, |_| WEIGHT_UNITS as u64),
+                    Some(q) => {
+                        let q = &q[p * per..p * per + rays.len()];
+                        splat(&mut grid, rays, &geometry, |k| q[k] as u64)
                     }
-                    grid
-                },
-            )
-            .reduce(
-                || vec![0u64; size * size],
-                |mut a, b| {
-                    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
-                    a
-                },
-            );
-        let inside: u64 = grid.iter().sum();
-        (grid, self.total_units - inside)
+                }
+                grid
+            })
+            .collect();
+        let mut out = vec![0u64; size * size];
+        for g in &grids {
+            for r in 0..size {
+                let src = &g[(r + 1) * m + 1..(r + 1) * m + 1 + size];
+                out[r * size..(r + 1) * size]
+                    .iter_mut()
+                    .zip(src)
+                    .for_each(|(o, v)| *o += v);
+            }
+        }
+        let inside: u64 = out.iter().sum();
+        (out, self.total_units - inside)
     }
 
     /// The geometric PSF at defocus vergence `v_d` (diopters) on a `size x size` grid.
