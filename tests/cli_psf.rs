@@ -11,7 +11,15 @@ fn keratoconus_psf_to_npy_with_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("kc.npy");
     let a = vsi()
-        .args(["psf", "keratoconus", "--arcmin-per-px", "0.5", "--size", "255", "-o"])
+        .args([
+            "psf",
+            "keratoconus",
+            "--arcmin-per-px",
+            "0.5",
+            "--size",
+            "255",
+            "-o",
+        ])
         .arg(&out)
         .arg("--json")
         .assert()
@@ -44,7 +52,16 @@ fn rgb_png_exr_and_plot() {
     let dir = tempfile::tempdir().unwrap();
     let npy = dir.path().join("n.npy");
     vsi()
-        .args(["psf", "normal", "--arcmin-per-px", "1", "--size", "31", "--rgb", "-o"])
+        .args([
+            "psf",
+            "normal",
+            "--arcmin-per-px",
+            "1",
+            "--size",
+            "31",
+            "--rgb",
+            "-o",
+        ])
         .arg(&npy)
         .assert()
         .success();
@@ -57,7 +74,16 @@ fn rgb_png_exr_and_plot() {
     let png = dir.path().join("n.png");
     let plot = dir.path().join("plot.png");
     vsi()
-        .args(["psf", "normal", "--arcmin-per-px", "1", "--size", "31", "--method", "geometric"])
+        .args([
+            "psf",
+            "normal",
+            "--arcmin-per-px",
+            "1",
+            "--size",
+            "31",
+            "--method",
+            "geometric",
+        ])
         .args(["--rays", "10000", "--object-D", "-0.5", "-o"])
         .arg(&png)
         .arg("--plot")
@@ -67,7 +93,17 @@ fn rgb_png_exr_and_plot() {
     assert!(png.exists() && plot.exists());
     let exr = dir.path().join("n.exr");
     vsi()
-        .args(["psf", "ideal", "--arcmin-per-px", "0.5", "--size", "15", "--pupil-mm", "3", "-o"])
+        .args([
+            "psf",
+            "ideal",
+            "--arcmin-per-px",
+            "0.5",
+            "--size",
+            "15",
+            "--pupil-mm",
+            "3",
+            "-o",
+        ])
         .arg(&exr)
         .assert()
         .success();
@@ -87,9 +123,30 @@ fn bad_input_is_one_line_and_exit_code_2_with_no_output() {
         &["--arcmin-per-px", "0.5", "--size", "31", "--pupil-mm", "11"],
         &["--arcmin-per-px", "0.5", "--size", "31", "--pupil-mm", "0"],
         &["--arcmin-per-px", "0.5", "--size", "31", "--pupil-mm", "-2"],
-        &["--arcmin-per-px", "0.5", "--size", "31", "--wavelength-nm", "300"],
-        &["--arcmin-per-px", "0.5", "--size", "31", "--wavelength-nm", "inf"],
-        &["--arcmin-per-px", "0.5", "--size", "31", "--object-D", "nan"],
+        &[
+            "--arcmin-per-px",
+            "0.5",
+            "--size",
+            "31",
+            "--wavelength-nm",
+            "300",
+        ],
+        &[
+            "--arcmin-per-px",
+            "0.5",
+            "--size",
+            "31",
+            "--wavelength-nm",
+            "inf",
+        ],
+        &[
+            "--arcmin-per-px",
+            "0.5",
+            "--size",
+            "31",
+            "--object-D",
+            "nan",
+        ],
     ];
     for args in cases {
         let a = vsi()

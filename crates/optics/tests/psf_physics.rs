@@ -146,7 +146,7 @@ fn geometric_defocus_blur_disk_has_diameter_p_times_vergence() {
         };
         let c = compute_psf(&e, &o, grid).unwrap();
         assert_normalised(&c.psf);
-        let want = 4e-3 * (d - a as f64).abs() * ARCMIN_PER_RAD / grid.arcmin_per_px;
+        let want = 4e-3 * (d - a).abs() * ARCMIN_PER_RAD / grid.arcmin_per_px;
         let got = half_plateau_width(&c.psf);
         eprintln!(
             "blur disk D-A={}: {got:.2} px, expected {want:.2} px",
@@ -351,7 +351,7 @@ fn a_stack_is_the_same_as_single_psfs_and_reuses_one_method() {
     let depths = depth_planes(0.0, 0.5, None, 5.0).unwrap();
     // dD = 1 arcmin / 5 mm = 0.05818 D: planes 0, 0.058, ..., 0.524.
     assert_eq!(depths.len(), 10);
-    assert!((depths[1] - 2.9088820866572158e-4 / 5e-3).abs() < 1e-12);
+    assert!((depths[1] - (std::f64::consts::PI / 10800.0) / 5e-3).abs() < 1e-12);
     for method in [Method::Wave, Method::Geometric] {
         let engine = PsfEngine::new(&e, &opts(method), grid, &depths).unwrap();
         let stack = engine.stack(&depths).unwrap();
