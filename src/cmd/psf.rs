@@ -116,6 +116,7 @@ fn figures(c: &ComputedPsf) -> serde_json::Value {
         "fft_len": c.fft_len,
         "fine_samples_per_px": c.fine_per_px,
         "rays": c.rays,
+        "max_phase_step_rad": c.max_phase_step_rad,
     })
 }
 

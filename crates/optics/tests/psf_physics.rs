@@ -2,7 +2,7 @@
 //! Figures are printed (run with `--nocapture`) so that the README can quote them.
 
 use optics::psf::chromatic::chromatic_eye_rx_d;
-use optics::psf::metrics::{centroid, encircled_energy, encircled_energy_radius};
+use optics::psf::metrics::{centroid, encircled_energy, encircled_energy_radius, radial_mtf};
 use optics::psf::{
     compute_psf, depth_planes, ComputeError, Grid, Method, MethodUsed, PsfEngine, PsfOptions,
 };
@@ -483,4 +483,23 @@ fn stiles_crawford_narrows_the_blur_of_a_defocused_eye() {
     )
     .unwrap();
     assert_normalised(&w.psf);
+}
+
+#[test]
+fn diffraction_limited_mtf_matches_the_analytic_curve() {
+    // 3 mm, 550 nm: cutoff p / lambda = 95.2 cycles/degree; pixel Nyquist at 0.2 arcmin = 150.
+    let e = eye(vec![], 3.0, 550.0);
+    let grid = Grid::new(201, 0.2).unwrap();
+    let c = compute_psf(&e, &opts(Method::Wave), grid).unwrap();
+    let cutoff = 3e-3 / 550e-9 * std::f64::consts::PI / 180.0;
+    let mut worst: f64 = 0.0;
+    for p in radial_mtf(&c.psf) {
+        let v = (p.cycles_per_degree / cutoff).min(1.0);
+        let want = 2.0 / std::f64::consts::PI * (v.acos() - v * (1.0 - v * v).sqrt());
+        if p.cycles_per_degree < 0.9 * cutoff {
+            worst = worst.max((p.mtf - want).abs());
+        }
+    }
+    eprintln!("diffraction-limited MTF: worst error {worst:.4} below 0.9 cutoff");
+    assert!(worst < 0.03);
 }

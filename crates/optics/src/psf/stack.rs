@@ -97,6 +97,9 @@ pub struct ComputedPsf {
     pub fine_per_px: Option<usize>,
     /// Rays traced (geometric).
     pub rays: Option<usize>,
+    /// Largest pupil phase step between neighbouring samples (rad, wave; below pi by
+    /// construction, refused above).
+    pub max_phase_step_rad: Option<f64>,
 }
 
 /// One wavelength of an engine.
@@ -250,10 +253,12 @@ impl PsfEngine {
         let v = r.vergence(object_d);
         let w = &r.wavefront;
         let lambda = r.wavelength_nm;
+        let mut phase_step = None;
         let (psf, strehl_v, strehl_center, fft_len, fine, rays) = match (&ch.wave, &self.rays) {
             (Some(e), _) => {
                 let out = e.compute(v, strehl)?;
                 let l = e.layout();
+                phase_step = Some(out.max_phase_step_rad);
                 (
                     out.psf,
                     out.strehl,
@@ -292,6 +297,7 @@ impl PsfEngine {
             fft_len,
             fine_per_px: fine,
             rays,
+            max_phase_step_rad: phase_step,
         })
     }
 
