@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::psf::chromatic::stiles_crawford_amplitude;
 use crate::psf::options::ComputeError;
+use crate::psf::poly::CartesianPoly;
 use crate::psf::Psf;
 use crate::wavefront::Wavefront;
 
@@ -148,6 +149,8 @@ impl RaySet {
         let radius = w.pupil_radius_mm();
         let mut table = vec![Ray::default(); n * n];
         let mut w_um = vec![0f32; n * n];
+        // Monomial Horner form where it is well conditioned, Zernike recurrences beyond.
+        let poly = CartesianPoly::fit(w);
         table
             .par_chunks_mut(n)
             .zip(w_um.par_chunks_mut(n))
@@ -157,7 +160,10 @@ impl RaySet {
                 |ev, (i, (row, w_row))| {
                     for (j, ray) in row.iter_mut().enumerate() {
                         let (x, y) = sample_point(i, j, n, radius);
-                        let (value, gx, gy) = ev.value_and_gradient(x, y);
+                        let (value, gx, gy) = match &poly {
+                            Some(p) => p.value_and_gradient(x, y),
+                            None => ev.value_and_gradient(x, y),
+                        };
                         w_row[j] = value as f32;
                         *ray = Ray {
                             ax: -gx as f32,

@@ -16,6 +16,7 @@ pub mod fourier;
 pub mod geometric;
 pub mod metrics;
 pub mod options;
+pub mod poly;
 pub mod stack;
 
 pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions};
