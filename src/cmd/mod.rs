@@ -1,3 +1,8 @@
 //! One module per subcommand.
 
+pub mod chart;
+pub mod eye;
+pub mod output;
 pub mod psf;
+pub mod render;
+pub mod scene;

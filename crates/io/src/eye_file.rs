@@ -159,6 +159,12 @@ pub fn resolve_eye_with(spec: &str, csv: Option<CsvEyeParams>) -> Result<Eye, Ey
             read_eye_file(path)
         };
     }
+    if path.is_dir() {
+        return Err(EyeFileError::Read {
+            path: path.to_path_buf(),
+            source: std::io::Error::other("is a directory, not an eye file"),
+        });
+    }
     let looks_like_path = spec.contains(['/', '\\', '.']);
     if looks_like_path || path.exists() {
         return Err(EyeFileError::NotFound {
@@ -225,21 +231,22 @@ pub fn read_eye_file(path: &Path) -> Result<Eye, EyeFileError> {
         source,
     })?;
     if format == "JSON" {
-        parse_eye_json(&text, path)
+        parse_eye_json(crate::slopes::strip_bom(&text), path)
     } else {
-        parse_eye_toml(&text, path)
+        parse_eye_toml(crate::slopes::strip_bom(&text), path)
     }
 }
 
 /// An eye from JSON text; `path` names the source in errors.
 pub fn parse_eye_json(text: &str, path: &Path) -> Result<Eye, EyeFileError> {
-    let value: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| EyeFileError::Syntax {
-            path: path.to_path_buf(),
-            format: "JSON",
-            message: e.to_string(),
-        })?;
-    Reader { path }.eye(&Raw::from_json(&value))
+    // Parsed straight into `Raw` (not `serde_json::Value`, which keeps the last of two equal
+    // keys) so that a repeated field is refused instead of silently overriding the first.
+    let value: Raw = serde_json::from_str(text).map_err(|e| EyeFileError::Syntax {
+        path: path.to_path_buf(),
+        format: "JSON",
+        message: e.to_string(),
+    })?;
+    Reader { path }.eye(&value)
 }
 
 /// An eye from TOML text; `path` names the source in errors.
@@ -263,22 +270,6 @@ enum Raw {
 }
 
 impl Raw {
-    fn from_json(v: &serde_json::Value) -> Raw {
-        use serde_json::Value as V;
-        match v {
-            V::Number(n) => n.as_f64().map_or(Raw::Other("number"), Raw::Number),
-            V::String(s) => Raw::Text(s.clone()),
-            V::Array(a) => Raw::List(a.iter().map(Raw::from_json).collect()),
-            V::Object(o) => Raw::Table(
-                o.iter()
-                    .map(|(k, v)| (k.clone(), Raw::from_json(v)))
-                    .collect(),
-            ),
-            V::Bool(_) => Raw::Other("a boolean"),
-            V::Null => Raw::Other("null"),
-        }
-    }
-
     fn from_toml(v: &toml::Value) -> Raw {
         use toml::Value as V;
         match v {
@@ -304,6 +295,69 @@ impl Raw {
             Raw::Table(_) => "an object".into(),
             Raw::Other(what) => (*what).into(),
         }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Raw {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Raw, D::Error> {
+        deserializer.deserialize_any(RawVisitor)
+    }
+}
+
+/// Builds a [`Raw`] from JSON, refusing an object that repeats a key.
+struct RawVisitor;
+
+impl<'de> serde::de::Visitor<'de> for RawVisitor {
+    type Value = Raw;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_bool<E>(self, _: bool) -> Result<Raw, E> {
+        Ok(Raw::Other("a boolean"))
+    }
+
+    fn visit_i64<E>(self, v: i64) -> Result<Raw, E> {
+        Ok(Raw::Number(v as f64))
+    }
+
+    fn visit_u64<E>(self, v: u64) -> Result<Raw, E> {
+        Ok(Raw::Number(v as f64))
+    }
+
+    fn visit_f64<E>(self, v: f64) -> Result<Raw, E> {
+        Ok(Raw::Number(v))
+    }
+
+    fn visit_str<E>(self, v: &str) -> Result<Raw, E> {
+        Ok(Raw::Text(v.to_string()))
+    }
+
+    fn visit_unit<E>(self) -> Result<Raw, E> {
+        Ok(Raw::Other("null"))
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Raw, A::Error> {
+        let mut items = Vec::new();
+        while let Some(item) = seq.next_element()? {
+            items.push(item);
+        }
+        Ok(Raw::List(items))
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Raw, A::Error> {
+        let mut table = BTreeMap::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if table.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!(
+                    "key `{key}` appears twice"
+                )));
+            }
+            let value = map.next_value()?;
+            table.insert(key, value);
+        }
+        Ok(Raw::Table(table))
     }
 }
 
@@ -464,7 +518,7 @@ fn first_index(ordering: Ordering) -> usize {
     }
 }
 
-fn default_name(path: &Path) -> String {
+pub(crate) fn default_name(path: &Path) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "eye".into())
@@ -472,7 +526,7 @@ fn default_name(path: &Path) -> String {
 
 /// ANSI coefficients from `(index, value, field)` in `ordering`; `err` builds the error for
 /// an index out of range or repeated.
-fn to_ansi(
+pub(crate) fn to_ansi(
     pairs: Vec<(usize, f64, String)>,
     ordering: Ordering,
     err: impl Fn(String, String) -> EyeFileError,
@@ -506,92 +560,6 @@ fn to_ansi(
     Ok(out.into_iter().map(|c| c.map_or(0.0, |(v, _)| v)).collect())
 }
 
-/// A two-column CSV eye file `j,c_um` (coefficients in um, `j` in `params.ordering`), with an
-/// optional `j,c_um` header and `#` comment lines.
-pub fn read_eye_csv(path: &Path, params: CsvEyeParams) -> Result<Eye, EyeFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| EyeFileError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_eye_csv(&text, path, params)
-}
-
-/// [`read_eye_csv`] on text already read.
-pub fn parse_eye_csv(text: &str, path: &Path, params: CsvEyeParams) -> Result<Eye, EyeFileError> {
-    let csv_err = |line: usize, column: &str, problem: String| EyeFileError::Csv {
-        path: path.to_path_buf(),
-        line,
-        column: column.to_string(),
-        problem,
-    };
-    let mut pairs = Vec::new();
-    for (row, (line, cells)) in crate::slopes::csv_rows(text).enumerate() {
-        if row == 0 && cells.iter().any(|c| c.parse::<f64>().is_err()) {
-            // A header: it must name exactly the two columns.
-            let names: Vec<String> = cells.iter().map(|c| c.to_ascii_lowercase()).collect();
-            if names != ["j", "c_um"] {
-                return Err(csv_err(
-                    line,
-                    "header",
-                    format!("expected columns `j,c_um`, got `{}`", cells.join(",")),
-                ));
-            }
-            continue;
-        }
-        if cells.len() != 2 {
-            return Err(csv_err(
-                line,
-                "j,c_um",
-                format!(
-                    "expected 2 columns, got {} (`{}`)",
-                    cells.len(),
-                    cells.join(",")
-                ),
-            ));
-        }
-        let j: usize = cells[0].parse().map_err(|_| {
-            csv_err(
-                line,
-                "j",
-                format!("{:?} is not a whole-number index", cells[0]),
-            )
-        })?;
-        let c: f64 = cells[1]
-            .parse()
-            .ok()
-            .filter(|c: &f64| c.is_finite())
-            .ok_or_else(|| {
-                csv_err(
-                    line,
-                    "c_um",
-                    format!("{:?} is not a finite number", cells[1]),
-                )
-            })?;
-        pairs.push((j, c, format!("line {line}")));
-    }
-    if pairs.is_empty() {
-        return Err(EyeFileError::EmptyCsv {
-            path: path.to_path_buf(),
-        });
-    }
-    let coefficients = to_ansi(pairs, params.ordering, |field, problem| {
-        let line = field.trim_start_matches("line ").parse().unwrap_or(0);
-        csv_err(line, "j", problem)
-    })?;
-    let wavefront = Wavefront::new(coefficients, params.pupil_diameter_mm, params.wavelength_nm)
-        .map_err(|e| EyeFileError::Field {
-            path: path.to_path_buf(),
-            field: "pupil/wavelength".into(),
-            problem: e.to_string(),
-        })?;
-    Ok(Eye {
-        name: default_name(path),
-        source: Some(path.display().to_string()),
-        side: None,
-        wavefront,
-    })
-}
-
 /// The eye as JSON text in the eye file format (ANSI ordering, coefficient array from j = 0).
 pub fn eye_to_json(eye: &Eye) -> String {
     let mut obj = serde_json::Map::new();
@@ -623,6 +591,10 @@ pub fn write_eye_json(path: &Path, eye: &Eye) -> Result<(), EyeFileError> {
     write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     Ok(())
 }
+
+#[path = "eye_csv.rs"]
+mod csv;
+pub use csv::{parse_eye_csv, read_eye_csv};
 
 #[cfg(test)]
 #[path = "eye_file_tests.rs"]
