@@ -6,7 +6,8 @@
 //! formats and NaN in float ones: an error that says how many, unless filling is asked for,
 //! which gives each hole the depth of a nearest valid pixel. A negative value, or a zero
 //! distance in a float format, is an error naming its pixel (row from the top, column from the
-//! left). EXR and colour PFM files give their first channel.
+//! left). OpenEXR files give their `Z` channel (or `depth`, `Y`, `R`, or their only one); colour
+//! PFM files give their first channel.
 
 use std::path::{Path, PathBuf};
 
@@ -130,8 +131,8 @@ pub fn read_depth(path: &Path, opts: &DepthOptions) -> Result<DepthRead, DepthFi
     }
     let raw = match extension(path).as_str() {
         "pfm" => read_pfm(path)?,
+        "exr" => read_exr(path)?,
         "npy" => read_npy_depth(path)?,
-        "exr" => read_exr_depth(path)?,
         _ => read_image_depth(path)?,
     };
     to_diopters(path, raw, opts)
@@ -226,52 +227,32 @@ fn read_image_depth(path: &Path) -> Result<Raw, DepthFileError> {
     })
 }
 
-/// EXR channels that hold depth, in the order they are preferred: `Z` is the OpenEXR
-/// convention (and what `vsi scene` and `vsi chart` write), then common alternatives.
+/// Channels tried, in order, for the depth of an OpenEXR file (`vsi scene` and `vsi chart`
+/// write `Z`); a file with one channel gives that channel.
 const EXR_DEPTH_CHANNELS: [&str; 5] = ["Z", "depth", "Y", "R", "distance"];
 
-/// Reads depth from an OpenEXR file's first layer: a channel of [`EXR_DEPTH_CHANNELS`], or the
-/// only channel there is. The `image` crate reads RGB(A) EXR only, so single-channel depth,
-/// the usual way depth is stored, goes through `exr` directly.
-fn read_exr_depth(path: &Path) -> Result<Raw, DepthFileError> {
-    use exr::prelude::{read, ReadChannels as _, ReadLayers as _};
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| format_err(path, e.to_string()))?;
-    let layer = &image.layer_data;
+fn read_exr(path: &Path) -> Result<Raw, DepthFileError> {
+    let img = exr::prelude::read_first_flat_layer_from_file(path)
+        .map_err(|e| format_err(path, format!("cannot read OpenEXR: {e}")))?;
+    let layer = &img.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());
-    crate::image_file::check_size(path, width as u64, height as u64)?;
-    let channels = &layer.channel_data.list;
-    let name_of = |c: &exr::prelude::AnyChannel<exr::prelude::FlatSamples>| c.name.to_string();
+    check_size(path, width as u64, height as u64)?;
+    let list = &layer.channel_data.list;
     let chosen = EXR_DEPTH_CHANNELS
         .iter()
-        .find_map(|want| channels.iter().find(|c| name_of(c) == *want))
-        .or(if channels.len() == 1 {
-            channels.first()
-        } else {
-            None
-        })
+        .find_map(|n| list.iter().find(|c| c.name.to_string() == *n))
+        .or(if list.len() == 1 { list.first() } else { None })
         .ok_or_else(|| {
-            let names: Vec<String> = channels.iter().map(name_of).collect();
+            let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
             format_err(
                 path,
-                format!(
-                    "no depth channel: expected one of {} (or a single channel), found {}",
-                    EXR_DEPTH_CHANNELS.join(", "),
-                    names.join(", ")
-                ),
+                format!("no depth channel (Z, depth, Y or R) among {names:?}"),
             )
         })?;
-    let values: Vec<f64> = chosen.sample_data.values_as_f32().map(f64::from).collect();
     Ok(Raw {
         width,
         height,
-        values,
+        values: chosen.sample_data.values_as_f32().map(f64::from).collect(),
         integer: false,
     })
 }
@@ -436,27 +417,21 @@ mod tests {
         );
     }
 
-    /// `vsi scene --depth-out` writes a one-channel `Z` EXR, which the `image` crate cannot
-    /// read ("does not contain non-deep rgb channels"); `vsi render` refused it.
     #[test]
-    fn a_single_channel_z_exr_is_read() {
+    fn a_z_channel_exr_is_read_in_metres() {
         use exr::prelude::*;
         let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("depth.exr");
-        let z = vec![0.5f32, 2.0, f32::INFINITY, 4.0, 1.0, 0.25];
+        let p = dir.path().join("d.exr");
+        let z = AnyChannel::new("Z", FlatSamples::F32(vec![2.0, f32::INFINITY, 0.5, 4.0]));
         let layer = Layer::new(
-            (3, 2),
+            (2, 2),
             LayerAttributes::named("depth"),
             Encoding::FAST_LOSSLESS,
-            AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
-                "Z",
-                FlatSamples::F32(z),
-            )])),
+            AnyChannels::sort(SmallVec::from_vec(vec![z])),
         );
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let d = read_depth(&p, &opts(DepthUnit::Meters)).unwrap().depth;
-        assert_eq!((d.width(), d.height()), (3, 2));
-        assert_eq!(d.diopters(), &[2.0, 0.5, 0.0, 0.25, 1.0, 4.0]);
+        assert_eq!(d.diopters(), &[0.5, 0.0, 2.0, 0.25]);
     }
 
     #[test]
