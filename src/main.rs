@@ -30,6 +30,8 @@ enum Command {
     Chart(cmd::chart::ChartArgs),
     /// Render a scene file: colour and exact depth, or what an eye sees (pupil-sampling reference).
     Scene(cmd::scene::SceneArgs),
+    /// Write a gallery of charts and a street scene seen by several eyes, with their PSFs.
+    Demo(cmd::demo::DemoArgs),
 }
 
 fn main() {
@@ -40,6 +42,7 @@ fn main() {
         Command::Render(args) => cmd::render::run(&args),
         Command::Chart(args) => cmd::chart::run(&args),
         Command::Scene(args) => cmd::scene::run(&args),
+        Command::Demo(args) => cmd::demo::run(&args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));

@@ -44,12 +44,17 @@ pub struct ChartArgs {
     /// Leave out the Snellen/logMAR labels.
     #[arg(long)]
     pub no_labels: bool,
-    /// Output PNG.
+    /// Output image (.png sRGB, .exr or .npy linear): the chart, or with --eye what the eye sees.
     #[arg(short = 'o', long)]
     pub output: PathBuf,
-    /// Depth map output (EXR, metres) [default: OUTPUT with "-depth.exr"].
+    /// Depth map output (EXR, metres) [default without --eye: OUTPUT with "-depth.exr"].
     #[arg(long)]
     pub depth_out: Option<PathBuf>,
+    /// With --eye: also write the sharp chart here.
+    #[arg(long, requires = "eye")]
+    pub sharp_out: Option<PathBuf>,
+    #[command(flatten)]
+    pub eye: super::scene::EyeArgs,
 }
 
 /// Width used with --fov-deg when --width is not given.
@@ -103,27 +108,66 @@ pub fn depth_path_for(output: &Path) -> PathBuf {
     output.with_file_name(format!("{stem}-depth.exr"))
 }
 
+/// The chart as a linear RGB image and its uniform depth, in the renderer's types.
+pub fn chart_image(chart: &chart::Chart) -> Result<(render::LinearImage, render::DepthMap)> {
+    let (w, h) = (chart.width(), chart.height());
+    let gray = chart.luminance().to_vec();
+    let image = render::LinearImage::new(
+        w,
+        h,
+        chart.arcmin_per_px(),
+        [gray.clone(), gray.clone(), gray],
+    )?;
+    let depth = render::DepthMap::uniform(w, h, (1.0 / chart.distance_m()) as f32)?;
+    Ok((image, depth))
+}
+
 /// Runs `vsi chart`.
 pub fn run(args: &ChartArgs) -> Result<()> {
     let spec = spec(args)?;
     let chart = chart::draw(&spec)?;
     let (w, h) = (chart.width(), chart.height());
-    super::output::write_png(&args.output, w, h, 1, chart.luminance())?;
-    let depth_path = args
-        .depth_out
-        .clone()
-        .unwrap_or_else(|| depth_path_for(&args.output));
-    let depth = vec![chart.distance_m() as f32; w * h];
-    super::output::write_depth_exr(&depth_path, w, h, &depth)?;
-    println!(
-        "{} chart: {w} x {h} px at {:.4} arcmin/px ({:.2} deg wide), {} lines, at {} m -> {} (depth {})",
+    let summary = format!(
+        "{} chart: {w} x {h} px at {:.4} arcmin/px ({:.2} deg wide), {} lines, at {} m",
         chart.kind().name(),
         chart.arcmin_per_px(),
         chart.fov_deg(),
         chart.lines().len(),
-        chart.distance_m(),
-        args.output.display(),
-        depth_path.display()
+        chart.distance_m()
+    );
+    let depth = vec![chart.distance_m() as f32; w * h];
+    let Some(eye_spec) = args.eye.eye.as_deref() else {
+        super::output::write_gray(&args.output, w, h, chart.luminance())?;
+        let depth_path = args
+            .depth_out
+            .clone()
+            .unwrap_or_else(|| depth_path_for(&args.output));
+        super::output::write_depth_exr(&depth_path, w, h, &depth)?;
+        println!(
+            "{summary} -> {} (depth {})",
+            args.output.display(),
+            depth_path.display()
+        );
+        return Ok(());
+    };
+    let eye = super::scene::resolve_eye(eye_spec)?;
+    let (image, depth_map) = chart_image(&chart)?;
+    let settings = args.eye.simulate_settings(optics::psf::Method::Auto);
+    let sim = scene::simulate::simulate_linear(&image, &depth_map, &eye, &settings)?;
+    super::output::write_rgb(&args.output, w, h, sim.image.channels())?;
+    if let Some(sharp) = &args.sharp_out {
+        super::output::write_gray(sharp, w, h, chart.luminance())?;
+    }
+    if let Some(depth_path) = &args.depth_out {
+        super::output::write_depth_exr(depth_path, w, h, &depth)?;
+    }
+    println!(
+        "{summary}, seen by {} ({:.2} mm pupil, {} PSF of {} px) -> {}",
+        eye.name,
+        sim.pupil_mm,
+        sim.method,
+        sim.psf_size,
+        args.output.display()
     );
     Ok(())
 }

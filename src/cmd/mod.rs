@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod chart;
+pub mod demo;
 pub mod eye;
 pub mod output;
 pub mod psf;

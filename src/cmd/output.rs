@@ -1,60 +1,66 @@
-//! Writing colour images and depth maps for `vsi chart` and `vsi scene`, always atomically.
+//! Writing colour images and depth maps for `vsi chart`, `vsi scene` and `vsi demo`, always
+//! atomically.
 //!
-//! PNG holds 8-bit sRGB-encoded colour from linear-light floats; depth goes to OpenEXR as one
-//! 32-bit float channel `Z` in metres along the line of sight (infinity allowed).
+//! Colour goes through `vsi_io::image_file` (sRGB PNG, or linear EXR/NPY by extension); depth
+//! goes to a float OpenEXR file in metres along the line of sight (infinity allowed), which
+//! `vsi render --depth` reads directly.
 
-use anyhow::{Context, Result};
-use image::ImageEncoder as _;
+use anyhow::Result;
 use std::path::Path;
 
-/// Linear light (0..1) to an 8-bit sRGB code value (IEC 61966-2-1).
-pub fn srgb_u8(linear: f32) -> u8 {
-    let v = linear.clamp(0.0, 1.0);
-    let e = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (e * 255.0 + 0.5) as u8
+fn failure(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::Error::new(crate::exit::Failure(e.to_string()))
 }
 
-/// Writes `channels`-interleaved linear-light floats (1 = gray, 3 = RGB) as an sRGB PNG.
-pub fn write_png(
-    path: &Path,
-    width: usize,
-    height: usize,
-    channels: usize,
-    linear: &[f32],
-) -> Result<()> {
-    let bytes: Vec<u8> = linear.iter().map(|v| srgb_u8(*v)).collect();
-    let color = match channels {
-        1 => image::ExtendedColorType::L8,
-        3 => image::ExtendedColorType::Rgb8,
-        n => anyhow::bail!("cannot write {n}-channel PNG"),
-    };
-    vsi_io::write_atomic(path, |w| {
-        image::codecs::png::PngEncoder::new(w)
-            .write_image(&bytes, width as u32, height as u32, color)
-            .map_err(std::io::Error::other)
-    })
-    .with_context(|| format!("writing {}", path.display()))
-    .map_err(|e| anyhow::Error::new(crate::exit::Failure(format!("{e:#}"))))
+/// Writes planar linear RGB (by extension: sRGB PNG, linear EXR or NPY).
+pub fn write_rgb(path: &Path, width: usize, height: usize, channels: &[Vec<f32>; 3]) -> Result<()> {
+    vsi_io::image_file::write_image(
+        path,
+        width,
+        height,
+        channels,
+        vsi_io::image_file::PngDepth::Eight,
+        &[],
+    )
+    .map_err(failure)
 }
 
-/// Writes a depth map in metres as a one-channel (`Z`) float OpenEXR file.
+/// Writes interleaved linear RGB.
+pub fn write_interleaved(path: &Path, width: usize, height: usize, rgb: &[f32]) -> Result<()> {
+    let channels = [0, 1, 2].map(|c| rgb.iter().skip(c).step_by(3).copied().collect());
+    write_rgb(path, width, height, &channels)
+}
+
+/// Writes one linear gray channel as RGB.
+pub fn write_gray(path: &Path, width: usize, height: usize, gray: &[f32]) -> Result<()> {
+    let channels = [gray.to_vec(), gray.to_vec(), gray.to_vec()];
+    write_rgb(path, width, height, &channels)
+}
+
+/// Writes a depth map in metres as a float OpenEXR file, the depth in each of R, G and B (so
+/// any EXR reader, `vsi render --depth` included, takes it; infinity stays infinity).
 pub fn write_depth_exr(path: &Path, width: usize, height: usize, depth_m: &[f32]) -> Result<()> {
-    use exr::prelude::*;
-    let channel = AnyChannel::new("Z", FlatSamples::F32(depth_m.to_vec()));
-    let layer = Layer::new(
-        (width, height),
-        LayerAttributes::named("depth"),
-        Encoding::FAST_LOSSLESS,
-        AnyChannels::sort(SmallVec::from_vec(vec![channel])),
-    );
-    let image = Image::from_layer(layer);
-    vsi_io::write_atomic(path, |w| {
-        image.write().to_buffered(w).map_err(std::io::Error::other)
-    })
-    .with_context(|| format!("writing {}", path.display()))
-    .map_err(|e| anyhow::Error::new(crate::exit::Failure(format!("{e:#}"))))
+    let channels = [depth_m.to_vec(), depth_m.to_vec(), depth_m.to_vec()];
+    vsi_io::image_file::write_image(
+        path,
+        width,
+        height,
+        &channels,
+        vsi_io::image_file::PngDepth::Eight,
+        &[],
+    )
+    .map_err(failure)
+}
+
+/// `dir/name` with `-suffix` before the extension: `out.png` -> `out-reference.png`.
+pub fn sibling(path: &Path, suffix: &str) -> std::path::PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}-{suffix}{ext}"))
 }
