@@ -143,3 +143,109 @@ fn scene_bad_file_exits_2_naming_it() {
     let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
     assert!(stderr.contains("nosuch"), "{stderr}");
 }
+
+#[test]
+fn chart_with_an_eye_writes_what_it_sees_and_the_sharp_chart() {
+    let dir = tempfile::tempdir().unwrap();
+    let (seen, sharp) = (dir.path().join("seen.png"), dir.path().join("sharp.png"));
+    vsi()
+        .args(["chart", "--lines", "1.0:0.7", "--eye", "myopia", "-o"])
+        .arg(&seen)
+        .arg("--sharp-out")
+        .arg(&sharp)
+        .assert()
+        .success();
+    assert_eq!(png_size(&seen), png_size(&sharp));
+}
+
+#[test]
+fn scene_compare_reference_reports_psnr_and_writes_three_images() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small.toml");
+    std::fs::write(
+        &scene,
+        "[view]\nfov_deg = 4\nwidth = 48\nheight = 32\n[[object]]\nshape = \"plane\"\ndistance_m = 1.0\nyaw_deg = 60\n\
+         texture = { type = \"noise\", scale_m = 0.02, seed = 1 }\n",
+    )
+    .unwrap();
+    let out = dir.path().join("l.png");
+    let assert = vsi()
+        .arg("scene")
+        .arg(&scene)
+        .args([
+            "--eye",
+            "normal",
+            "--compare-reference",
+            "--pupil-samples",
+            "128",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(
+        stdout.contains("PSNR") && stdout.contains("SSIM"),
+        "{stdout}"
+    );
+    for name in ["l.png", "l-reference.png", "l-difference.png"] {
+        assert_eq!(png_size(&dir.path().join(name)), (48, 32), "{name}");
+    }
+}
+
+#[test]
+fn scene_depth_is_readable_by_vsi_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
+    let (img, depth) = (dir.path().join("s.png"), dir.path().join("s-depth.exr"));
+    vsi()
+        .arg("scene")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&img)
+        .assert()
+        .success();
+    let out = dir.path().join("r.png");
+    vsi()
+        .args([
+            "render",
+            "ideal",
+            "--quiet",
+            "--arcmin-per-px",
+            "3",
+            "--image",
+        ])
+        .arg(&img)
+        .arg("--depth")
+        .arg(&depth)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(png_size(&out), (160, 120));
+}
+
+#[test]
+fn demo_writes_a_gallery_whose_pictures_all_exist() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("gallery");
+    vsi().args(["demo", "-o"]).arg(&out).assert().success();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let mut count = 0;
+    for piece in html.split("src=\"").skip(1) {
+        let name = &piece[..piece.find('"').unwrap()];
+        assert!(out.join(name).exists(), "{name} is missing");
+        count += 1;
+    }
+    // Chart and street, then PSF, chart and street for each of the seven eyes.
+    assert_eq!(count, 2 + 3 * 7);
+    for label in [
+        "Aberration-free",
+        "Keratoconus",
+        "Post-LASIK, night",
+        "RMS",
+        "refraction",
+    ] {
+        assert!(html.contains(label), "{label}");
+    }
+}

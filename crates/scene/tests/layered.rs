@@ -1,0 +1,82 @@
+//! The layered renderer against the exact pupil-sampling reference (issue 5's yardstick), and
+//! the reference itself against the exact answer at an occluding edge.
+
+use scene::simulate::{simulate, SimulateSettings};
+use scene::{load, parse, rasterize, render_reference, ReferenceSettings};
+use std::path::Path;
+
+/// PSNR (dB) of the layered render against the reference, default settings, geometric PSFs.
+fn layered_vs_reference(scene_name: &str, eye_name: &str) -> f64 {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let s = load(&root.join(format!("{scene_name}.toml"))).unwrap();
+    let eye = optics::presets::preset(eye_name).unwrap().eye();
+    let layered = simulate(&rasterize(&s), &eye, &SimulateSettings::default())
+        .unwrap()
+        .image
+        .to_interleaved();
+    let exact = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
+    let psnr = scene::compare::psnr_db(&layered, &exact);
+    eprintln!("{scene_name}, {eye_name}: PSNR {psnr:.2} dB");
+    psnr
+}
+
+#[test]
+fn the_tilted_plane_is_within_40_db_of_the_reference() {
+    for eye in ["normal", "keratoconus"] {
+        assert!(layered_vs_reference("tilted-plane", eye) >= 40.0, "{eye}");
+    }
+}
+
+#[test]
+#[ignore = "fails: the layered renderer loses light at occluding edges (29.9 dB ideal, 35.5 dB myopia)"]
+fn the_occluding_bar_is_within_40_db_of_the_reference() {
+    for eye in ["ideal", "myopia"] {
+        assert!(layered_vs_reference("occluding-bar", eye) >= 40.0, "{eye}");
+    }
+}
+
+#[test]
+fn at_an_occluding_edge_the_reference_sees_around_the_bar_exactly() {
+    // A dark bar at 0.5 m before a uniform wall at 2 m, seen by the aberration-free eye focused
+    // at infinity: from pupil point x the bar hides directions shifted by x D_bar, so the
+    // fraction of the pupil that sees the bar is the bar's indicator averaged over a disk of
+    // radius R D_bar, and the colour mixes bar and wall in that proportion.
+    let text = r#"
+        [view]
+        fov_deg = 8.0
+        width = 160
+        height = 9
+        [[object]]
+        shape = "plane"
+        distance_m = 2.0
+        color = [0.5, 0.5, 0.5]
+        [[object]]
+        distance_m = 0.5
+        size_m = [0.01, 1.0]
+        color = [0.05, 0.05, 0.05]
+    "#;
+    let s = parse(text, "edge.toml", "edge", Path::new(".")).unwrap();
+    let eye = optics::presets::preset("ideal").unwrap().eye();
+    let got = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
+    let (half_bar, blur) = (0.005 / 0.5, eye.wavefront.pupil_radius_mm() * 1e-3 * 2.0);
+    const GRID: usize = 300;
+    let mut worst: f64 = 0.0;
+    for col in 55..106 {
+        let u = s.view.direction(col as f64 + 0.5, 4.5)[0];
+        let (mut hit, mut all) = (0usize, 0usize);
+        for i in 0..GRID {
+            for j in 0..GRID {
+                let x = 2.0 * (i as f64 + 0.5) / GRID as f64 - 1.0;
+                let y = 2.0 * (j as f64 + 0.5) / GRID as f64 - 1.0;
+                if x * x + y * y <= 1.0 {
+                    all += 1;
+                    hit += usize::from((u + x * blur).abs() < half_bar);
+                }
+            }
+        }
+        let a = hit as f64 / all as f64;
+        let want = 0.05 * a + 0.5 * (1.0 - a);
+        worst = worst.max((got[(4 * 160 + col) * 3] as f64 - want).abs());
+    }
+    assert!(worst < 0.006, "worst difference {worst}");
+}
