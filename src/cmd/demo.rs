@@ -23,7 +23,7 @@ const CHART_SEED: u64 = 2026;
 /// PSF picture: side in pixels and sampling (that of the chart).
 const PSF_SIZE: usize = 121;
 /// Scale of the contact sheet's chart thumbnails (output pixels per chart pixel, 1/n).
-const CONTACT_REDUCE: usize = 2;
+const CONTACT_REDUCE: usize = 3;
 
 /// Write the demo gallery: charts and a street scene seen by several eyes, with their PSFs.
 #[derive(Debug, clap::Args)]
