@@ -28,7 +28,11 @@ fn the_tilted_plane_is_within_40_db_of_the_reference() {
 }
 
 #[test]
-#[ignore = "fails: the layered renderer loses light at occluding edges (29.9 dB ideal, 35.5 dB myopia)"]
+// Measured 29.9 dB (ideal eye) and 35.5 dB (myopia). Two causes found: a surface between two
+// planes is put opaque in the farther layer and again with weight t in the nearer, so its
+// blurred edge is composited twice (the bar exactly on a plane: 36.6 dB for the ideal eye);
+// and antialiased edge pixels carry the bar's colour at the wall's depth.
+#[ignore = "fails: the layered renderer darkens occluding edges (29.9 dB ideal eye, 35.5 dB myopia)"]
 fn the_occluding_bar_is_within_40_db_of_the_reference() {
     for eye in ["ideal", "myopia"] {
         assert!(layered_vs_reference("occluding-bar", eye) >= 40.0, "{eye}");
