@@ -49,6 +49,9 @@ fn letter_height_in_pixels_is_5_times_10_to_the_logmar_over_the_sampling() {
                 // square of its height, and the outline's area in grid units is known.
                 let o = line.optotypes[k].optotype;
                 let measured = 5.0 * (ink / o.outline().area_units()).sqrt();
+                if k == 0 && kind == ChartKind::Etdrs && a == 1.0 {
+                    eprintln!("logMAR {:+.1}: want {want:.4} px, measured {measured:.4} px, {rows} rows inked", line.logmar);
+                }
                 assert!(
                     (measured - want).abs() < 0.5,
                     "{kind:?} at {a} arcmin/px, logMAR {}: letter {:?} measures {measured} px, want {want}",
