@@ -206,9 +206,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             pupil_mm: w.pupil_diameter_mm(),
             rms_um: w.rms_um(),
             ho_rms_um: w.rms_higher_order_um(),
+            // Adding 0.0 turns a -0.0 into +0.0 for printing.
             refraction: format!(
                 "{:+.2} D sph {:+.2} D cyl x {:.0}",
-                rx.sphere_d, rx.cylinder_d, rx.axis_deg
+                rx.sphere_d + 0.0,
+                rx.cylinder_d + 0.0,
+                rx.axis_deg + 0.0
             ),
             chart_method: format!("{}", chart_sim.method),
             street_planes: street_sim.planes_d.len(),
