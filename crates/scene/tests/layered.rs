@@ -27,12 +27,12 @@ fn the_tilted_plane_is_within_40_db_of_the_reference() {
     }
 }
 
+// Measured with main at 912a4b0: 36.6 dB (ideal eye), 35.2 dB (myopia), 36.2 to 40.9 dB for
+// the other presets. The split-silhouette double compositing (29.9 dB before) is fixed; what
+// remains is at the bar's edges: antialiased edge pixels carry the bar's colour at the wall's
+// depth, and the wall's texture hidden behind the bar, which the pupil sees, is only filled in.
+#[ignore = "fails: layered render 35.2 to 36.6 dB against the reference at the occluding bar's edges"]
 #[test]
-// Measured 29.9 dB (ideal eye) and 35.5 dB (myopia). Two causes found: a surface between two
-// planes is put opaque in the farther layer and again with weight t in the nearer, so its
-// blurred edge is composited twice (the bar exactly on a plane: 36.6 dB for the ideal eye);
-// and antialiased edge pixels carry the bar's colour at the wall's depth.
-#[ignore = "fails: the layered renderer darkens occluding edges (29.9 dB ideal eye, 35.5 dB myopia)"]
 fn the_occluding_bar_is_within_40_db_of_the_reference() {
     for eye in ["ideal", "myopia"] {
         assert!(layered_vs_reference("occluding-bar", eye) >= 40.0, "{eye}");
