@@ -157,17 +157,13 @@ pub fn read_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         }
         Encoding::Linear
     } else if deep {
-        let lut: Vec<f32> = (0..=u16::MAX)
-            .map(|v| srgb_to_linear(v as f32 / u16::MAX as f32))
-            .collect();
+        let lut = srgb_decode_table(u16::MAX as u32);
         for px in img.to_rgb16().pixels() {
             push3(&mut channels, px.0.map(|v| lut[v as usize]));
         }
         Encoding::Srgb
     } else {
-        let lut: Vec<f32> = (0..=u8::MAX)
-            .map(|v| srgb_to_linear(v as f32 / u8::MAX as f32))
-            .collect();
+        let lut = srgb_decode_table(u8::MAX as u32);
         for px in img.to_rgb8().pixels() {
             push3(&mut channels, px.0.map(|v| lut[v as usize]));
         }
@@ -193,6 +189,14 @@ pub fn read_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         channels,
         encoding,
     })
+}
+
+/// Linear light for every sRGB code value `0 ..= max_code`, so that decoding an integer image
+/// is one table look-up per sample.
+fn srgb_decode_table(max_code: u32) -> Vec<f32> {
+    (0..=max_code)
+        .map(|v| srgb_to_linear(v as f32 / max_code as f32))
+        .collect()
 }
 
 fn push3(channels: &mut [Vec<f32>; 3], rgb: [f32; 3]) {

@@ -441,6 +441,15 @@ mod tests {
             .collect()
     }
 
+    /// Largest `|got - want|` over two equally long sequences.
+    fn max_abs_error(got: &[f32], want: &[f64]) -> f64 {
+        assert_eq!(got.len(), want.len());
+        got.iter()
+            .zip(want)
+            .map(|(a, b)| (*a as f64 - b).abs())
+            .fold(0.0, f64::max)
+    }
+
     #[test]
     fn smooth_lengths() {
         assert_eq!(smooth_len(97, false), 98);
@@ -460,11 +469,7 @@ mod tests {
         for method in [Method::Direct, Method::Fft] {
             let got = Convolver::new(method).convolve_valid(w, h, &[&field], &[&k], &[(0, 0)]);
             assert_eq!(got[0].len(), want.len());
-            let err = got[0]
-                .iter()
-                .zip(&want)
-                .map(|(a, b)| (*a as f64 - b).abs())
-                .fold(0.0, f64::max);
+            let err = max_abs_error(&got[0], &want);
             assert!(err < 1e-4, "{method:?}: {err}");
         }
     }
@@ -480,11 +485,7 @@ mod tests {
         let got = Convolver::new(Method::Fft).convolve_valid(w, h, &refs, &[&k1, &k2], &jobs);
         for (out, &(f, k)) in got.iter().zip(&jobs) {
             let want = reference(w, h, &fields[f], [&k1, &k2][k]);
-            let err = out
-                .iter()
-                .zip(&want)
-                .map(|(a, b)| (*a as f64 - b).abs())
-                .fold(0.0, f64::max);
+            let err = max_abs_error(out, &want);
             assert!(err < 1e-4, "job {f},{k}: {err}");
         }
     }
