@@ -44,6 +44,19 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The far plane `k` of dioptric distance `d` among `planes` (sorted ascending, not empty)
+/// and its weight `t` on plane `k + 1` (0 on a plane, or beyond either end).
+pub fn locate(planes: &[f64], d: f64) -> (usize, f32) {
+    // Index of the last plane at or before d (farther or equal).
+    let k = planes.partition_point(|&p| p <= d).saturating_sub(1);
+    let t = if k + 1 < planes.len() && d > planes[k] {
+        ((d - planes[k]) / (planes[k + 1] - planes[k])) as f32
+    } else {
+        0.0
+    };
+    (k, t)
+}
+
 /// How a pixel relates to one layer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Role {
@@ -78,14 +91,7 @@ impl Assignment {
         let mut plane = Vec::with_capacity(depth.diopters().len());
         let mut near_alpha = Vec::with_capacity(depth.diopters().len());
         for &d in depth.diopters() {
-            let d = d as f64;
-            // Index of the last plane at or before d (farther or equal).
-            let k = planes.partition_point(|&p| p <= d).saturating_sub(1);
-            let t = if k + 1 < n && d > planes[k] {
-                ((d - planes[k]) / (planes[k + 1] - planes[k])) as f32
-            } else {
-                0.0
-            };
+            let (k, t) = locate(planes, d as f64);
             plane.push(k as u32);
             near_alpha.push(t);
         }

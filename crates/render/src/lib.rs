@@ -15,7 +15,9 @@ pub mod image;
 pub mod kernel;
 pub mod label;
 pub mod layers;
+pub mod matte;
 pub mod pipeline;
+mod resample;
 
 pub use convolve::{Convolver, Kernel, Method};
 pub use image::{linear_to_srgb, srgb_to_linear, DepthMap, LinearImage};

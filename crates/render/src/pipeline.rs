@@ -1,6 +1,10 @@
 //! The render: layers from depth, hidden parts filled, each blurred by its plane's PSF,
 //! composited far to near.
 //!
+//! First the pixels of occluding edges are split between their two surfaces ([`crate::matte`]):
+//! the far part stays in the image at the far depth, the near part joins the near layer with
+//! its share of opacity.
+//!
 //! Per layer `k` (see [`crate::layers`] for the split):
 //! 1. The layer's visible pixels and their bounding box; the region worked on is that box grown
 //!    by the fill radius `R_k = r_k + max_{j nearer} r_j` (`r` a kernel radius in pixels): a
@@ -29,11 +33,17 @@ use rayon::prelude::*;
 
 use crate::composite::Accumulator;
 use crate::convolve::{Convolver, Kernel, Method};
-use crate::fill::{bilinear_taps, dilate, fill_nearest, pull_push};
+use crate::fill::{dilate, fill_nearest, pull_push};
 use crate::image::{DepthMap, LinearImage};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor};
-use crate::layers::{Assignment, Rect, Role};
+use crate::layers::{locate, Assignment, Rect, Role};
+use crate::matte::split_edges;
+use crate::resample::{upsample, LayerFields};
 use crate::RenderError;
+
+/// Default smallest depth jump for an occluding edge (D): about two of the seed's plane
+/// spacings at a 6 mm pupil, below which a pixel's blur barely depends on its layer.
+const DEFAULT_EDGE_JUMP_D: f64 = 0.1;
 
 /// The PSF of one depth plane: one for all channels, or one per channel (R, G, B).
 #[derive(Debug, Clone, PartialEq)]
@@ -68,6 +78,12 @@ pub struct RenderSettings {
     pub method: Method,
     /// Layers blurred at once, each on its own thread (default 0: twice the rayon threads).
     pub layers_in_flight: usize,
+    /// Split the pixels of occluding edges between their two surfaces before layering
+    /// (default true; see [`crate::matte`]). Off, each edge pixel goes whole to its depth.
+    pub matte_edges: bool,
+    /// Smallest jump in dioptric distance between neighbouring pixels that can be an
+    /// occluding edge for matting (default 0.1 D, two plane spacings at a 6 mm pupil).
+    pub edge_jump_d: f64,
     /// Convolve each layer only over its bounding box plus the kernel's reach (default true).
     /// Off, every layer is convolved over the whole frame: the straightforward method that
     /// benchmarks compare against.
@@ -95,6 +111,8 @@ impl Default for RenderSettings {
             min_coarse_px: 8,
             method: Method::Auto,
             layers_in_flight: 0,
+            matte_edges: true,
+            edge_jump_d: DEFAULT_EDGE_JUMP_D,
             crop: true,
         }
     }
@@ -146,6 +164,16 @@ struct Context<'a> {
     crop: bool,
     uses_next: Vec<bool>,
     depth: &'a [f32],
+    /// Near parts of split edge pixels, by the layer they join.
+    partials: Vec<Vec<Partial>>,
+}
+
+/// The near part of a split edge pixel in its layer (see [`crate::matte`]).
+struct Partial {
+    index: usize,
+    alpha: f32,
+    colour: [f32; 3],
+    near_t: f32,
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
@@ -178,8 +206,35 @@ pub fn render(
         }
     }
     let diopters: Vec<f64> = planes.iter().map(|p| p.diopters).collect();
+    let split = if settings.matte_edges && planes.len() > 1 {
+        split_edges(image, depth, settings.edge_jump_d as f32)?
+    } else {
+        None
+    };
+    let (image, depth, near_parts) = match &split {
+        Some(s) => (&s.image, &s.depth, s.near.as_slice()),
+        None => (image, depth, &[][..]),
+    };
     let assign = Assignment::new(depth, &diopters);
-    let boxes = assign.bounding_boxes(w);
+    let mut boxes = assign.bounding_boxes(w);
+    let mut partials: Vec<Vec<Partial>> = (0..planes.len()).map(|_| Vec::new()).collect();
+    for part in near_parts {
+        let (k, near_t) = locate(&diopters, part.diopters as f64);
+        let (x, y) = (part.index % w, part.index / w);
+        let b = boxes[k].get_or_insert(Rect {
+            x0: x,
+            x1: x + 1,
+            y0: y,
+            y1: y + 1,
+        });
+        (b.x0, b.x1, b.y0, b.y1) = (b.x0.min(x), b.x1.max(x + 1), b.y0.min(y), b.y1.max(y + 1));
+        partials[k].push(Partial {
+            index: part.index,
+            alpha: part.alpha,
+            colour: part.colour,
+            near_t,
+        });
+    }
     let ap = image.arcmin_per_px();
     let kernels: Vec<[Kernel; 3]> = planes
         .par_iter()
@@ -201,7 +256,10 @@ pub fn render(
         .collect();
     // Layer k holds the pixels whose far plane is k; those between planes k and k+1 are
     // blurred partly with plane k+1's PSF too.
-    let mut uses_next = vec![false; planes.len()];
+    let mut uses_next: Vec<bool> = partials
+        .iter()
+        .map(|ps| ps.iter().any(|p| p.near_t > 0.0))
+        .collect();
     for (&p, &t) in assign.plane.iter().zip(&assign.near_alpha) {
         if t > 0.0 {
             uses_next[p as usize] = true;
@@ -267,6 +325,7 @@ pub fn render(
         crop: settings.crop,
         uses_next,
         depth: depth.diopters(),
+        partials,
     };
 
     let todo: Vec<usize> = (0..planes.len())
@@ -297,68 +356,6 @@ pub fn render(
         coverage: std::array::from_fn(|c| acc.coverage(c).to_vec()),
         layers: stats,
     })
-}
-
-/// Premultiplied colour (3) and opacity (1) of a layer over a region of the frame; zero
-/// outside it. Sampling outside the frame replicates the frame's edge.
-struct LayerFields {
-    region: Rect,
-    fields: Vec<Vec<f32>>,
-    frame: (usize, usize),
-}
-
-impl LayerFields {
-    /// For each of `n` output positions from `start` (in blocks of `f` frame pixels), the
-    /// region-relative indices of its `f` frame pixels along one axis (frame edge replicated;
-    /// `None` outside the region).
-    fn taps(
-        start: isize,
-        n: usize,
-        f: usize,
-        frame: usize,
-        r0: usize,
-        r1: usize,
-    ) -> Vec<Option<usize>> {
-        let mut out = Vec::with_capacity(n * f);
-        for i in 0..n as isize {
-            for d in 0..f as isize {
-                let p = ((start + i) * f as isize + d).clamp(0, frame as isize - 1) as usize;
-                out.push((r0..r1).contains(&p).then(|| p - r0));
-            }
-        }
-        out
-    }
-
-    /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
-    /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
-    /// `f > 1` coordinates are in units of blocks.
-    fn extract(&self, x0: isize, y0: isize, w: usize, h: usize, f: usize) -> Vec<Vec<f32>> {
-        let r = &self.region;
-        let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
-        let yt = Self::taps(y0, h, f, self.frame.1, r.y0, r.y1);
-        let norm = 1.0 / (f * f) as f32;
-        let rw = r.width();
-        (0..self.fields.len())
-            .map(|fi| {
-                let src = &self.fields[fi];
-                let mut out = vec![0.0f32; w * h];
-                out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
-                    for ty in yt[oy * f..][..f].iter().flatten() {
-                        let row = &src[ty * rw..][..rw];
-                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
-                            for t in tx.iter().flatten() {
-                                *v += row[*t];
-                            }
-                        }
-                    }
-                    if f > 1 {
-                        line.iter_mut().for_each(|v| *v *= norm);
-                    }
-                });
-                out
-            })
-            .collect()
-    }
 }
 
 impl Context<'_> {
@@ -397,6 +394,16 @@ impl Context<'_> {
                     }
                     Role::Hidden => hidden[j] = true,
                     Role::Empty => {}
+                }
+            }
+        }
+        for p in &self.partials[k] {
+            let (x, y) = (p.index % w, p.index / w);
+            if (region.x0..region.x1).contains(&x) && (region.y0..region.y1).contains(&y) {
+                let j = (y - region.y0) * rw + x - region.x0;
+                (alpha[j], near_t[j], known[j]) = (p.alpha, p.near_t, 1.0);
+                for (col, v) in colour.iter_mut().zip(p.colour) {
+                    col[j] = v;
                 }
             }
         }
@@ -583,35 +590,4 @@ impl Context<'_> {
             },
         }
     }
-}
-
-/// Bilinear upsampling of a coarse field (`cw x ch` cells, cell `(0, 0)` at coarse
-/// coordinates `(cx0, cy0)`, each `f` frame pixels wide) onto the frame region `out`.
-fn upsample(
-    s: &[f32],
-    cw: usize,
-    ch: usize,
-    cx0: isize,
-    cy0: isize,
-    f: usize,
-    out: Rect,
-) -> Vec<f32> {
-    let ff = f as f32;
-    let xt: Vec<(usize, usize, f32)> = (out.x0..out.x1)
-        .map(|x| bilinear_taps((x as f32 + 0.5) / ff - 0.5 - cx0 as f32, cw))
-        .collect();
-    let mut o = vec![0.0f32; out.width() * out.height()];
-    o.par_chunks_mut(out.width())
-        .enumerate()
-        .for_each(|(ry, line)| {
-            let y = out.y0 + ry;
-            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / ff - 0.5 - cy0 as f32, ch);
-            let (r0, r1) = (&s[y0 * cw..][..cw], &s[y1 * cw..][..cw]);
-            for (v, &(x0, x1, fx)) in line.iter_mut().zip(&xt) {
-                let top = r0[x0] + fx * (r0[x1] - r0[x0]);
-                let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-                *v = top + fy * (bot - top);
-            }
-        });
-    o
 }

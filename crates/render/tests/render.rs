@@ -227,6 +227,65 @@ fn blurred_near_bar_shows_the_wall_behind_its_edges() {
     assert!(worst < 2e-3, "{worst}");
 }
 
+/// Regression: an antialiased edge pixel, part bar and part wall, went whole to the depth of
+/// its centre, so part of the bar's colour was blurred as wall (a dark line along the edge) and
+/// leaked into the fill behind the bar. Split by matting, the edges equal the blur of the bar's
+/// exact fractional coverage, as the pupil sees it.
+#[test]
+fn antialiased_edge_pixels_are_split_between_bar_and_wall() {
+    let (w, h) = (200, 60);
+    let (bar, wall) = ([0.05f32, 0.05, 0.3], [0.8f32, 0.7, 0.5]);
+    // Coverage of the bar per column: edges at 89.7 and 110.4 (pixel 89 holds 30 %, 110 40 %).
+    let cover = |x: usize| (x as f32 + 1.0).min(110.4) - (x as f32).max(89.7);
+    let mask: Vec<f32> = (0..w * h).map(|i| cover(i % w).clamp(0.0, 1.0)).collect();
+    let channels = [0, 1, 2].map(|c| {
+        mask.iter()
+            .map(|a| a * bar[c] + (1.0 - a) * wall[c])
+            .collect()
+    });
+    // Each pixel at the depth of its centre: the 30 % pixel is wall, the 40 % pixel bar.
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| {
+            if (90..111).contains(&(i % w)) {
+                3.0
+            } else {
+                0.5
+            }
+        })
+        .collect();
+    let img = LinearImage::new(w, h, ARCMIN, channels).unwrap();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    let planes = defocus_planes(&plan_planes(&depth, 0.05), PUPIL_MM, 0.5, ARCMIN);
+    let PlanePsf::Mono(bar_psf) = &planes[1].psf else {
+        unreachable!()
+    };
+    let worst = |matte_edges| {
+        let s = RenderSettings {
+            reduce_tolerance: 0.0,
+            matte_edges,
+            ..RenderSettings::default()
+        };
+        let out = render(&img, &depth, &planes, &s, &quiet).unwrap();
+        let row = h / 2;
+        let mut worst: f64 = 0.0;
+        for col in 0..w {
+            let a = convolve_at(&mask, w, h, bar_psf, row, col);
+            for c in 0..3 {
+                let want = a * bar[c] as f64 + (1.0 - a) * wall[c] as f64;
+                worst = worst.max((out.image.channel(c)[row * w + col] as f64 - want).abs());
+            }
+        }
+        worst
+    };
+    let (split, whole) = (worst(true), worst(false));
+    eprintln!("antialiased edges: max error {split:.2e} split, {whole:.2e} whole");
+    assert!(split < 2e-3, "{split}");
+    assert!(
+        whole > 1e-2,
+        "the test must see the line when matting is off: {whole}"
+    );
+}
+
 /// Regression: a near bar whose depth lies between two planes was composited as two partial
 /// copies, one over the other, so its blurred silhouette came out too opaque (the wall behind
 /// showed through too little). Its edge must equal the blur by the PSF interpolated half way.

@@ -27,15 +27,20 @@ fn the_tilted_plane_is_within_40_db_of_the_reference() {
     }
 }
 
-// Measured with main at 912a4b0: 36.6 dB (ideal eye), 35.2 dB (myopia), 36.2 to 40.9 dB for
-// the other presets. The split-silhouette double compositing (29.9 dB before) is fixed; what
-// remains is at the bar's edges: antialiased edge pixels carry the bar's colour at the wall's
-// depth, and the wall's texture hidden behind the bar, which the pupil sees, is only filled in.
-#[ignore = "fails: layered render 35.2 to 36.6 dB against the reference at the occluding bar's edges"]
 #[test]
 fn the_occluding_bar_is_within_40_db_of_the_reference() {
     for eye in ["ideal", "myopia"] {
         assert!(layered_vs_reference("occluding-bar", eye) >= 40.0, "{eye}");
+    }
+}
+
+#[ignore = "survey of every preset, for the figures in the notes"]
+#[test]
+fn every_preset_against_the_reference() {
+    for eye in optics::presets::preset_names() {
+        for scene in ["occluding-bar", "tilted-plane"] {
+            layered_vs_reference(scene, eye);
+        }
     }
 }
 
