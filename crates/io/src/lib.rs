@@ -10,6 +10,7 @@ pub mod image_file;
 pub mod npy;
 pub mod psf_file;
 pub mod slopes;
+mod suggest;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};
 pub use eye_file::{resolve_eye, resolve_eye_with, EyeFileError};
