@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use crate::convolve::zeroed;
 use crate::image::LinearImage;
 use crate::layers::Rect;
 
@@ -28,8 +29,9 @@ impl Accumulator {
         Accumulator {
             width,
             height,
-            colour: std::array::from_fn(|_| vec![0.0; width * height]),
-            coverage: std::array::from_fn(|_| vec![0.0; width * height]),
+            // Written zeros: `over` reads before it writes (see `zeroed`).
+            colour: std::array::from_fn(|_| zeroed(width * height)),
+            coverage: std::array::from_fn(|_| zeroed(width * height)),
         }
     }
 

@@ -9,6 +9,9 @@
 //!
 //! The FFT method pads to 7-smooth lengths, keeps its plans in cached planners, and computes
 //! each field's spectrum once however many kernels it is convolved with (three RGB PSFs).
+//! [`Convolver::convolve_sum`] adds several convolutions into one output; the FFT method adds
+//! their products in the frequency domain, so each output costs one inverse transform however
+//! many terms it has (a depth layer blurred by two planes' PSFs).
 
 use std::sync::{Arc, Mutex};
 
@@ -166,7 +169,6 @@ impl Convolver {
             method,
         }
     }
-
     /// Convolves `fields` (each `w x h`) with `kernels` (all of one radius `r`) for each
     /// `(field, kernel)` pair in `jobs`, returning one `(w - 2r) x (h - 2r)` output per job.
     ///
@@ -181,6 +183,24 @@ impl Convolver {
         kernels: &[&Kernel],
         jobs: &[(usize, usize)],
     ) -> Vec<Vec<f32>> {
+        let outputs: Vec<Vec<(usize, usize)>> = jobs.iter().map(|&j| vec![j]).collect();
+        self.convolve_sum(w, h, fields, kernels, &outputs)
+    }
+
+    /// Like [`Convolver::convolve_valid`], but each output is the sum of the convolutions of
+    /// its terms, `(field, kernel)` pairs: `out[i]` is the sum over `(f, k)` in `outputs[i]`
+    /// of `fields[f]` convolved with `kernels[k]`. An output with no terms is zero.
+    ///
+    /// # Panics
+    /// As [`Convolver::convolve_valid`], and if a term names a field or kernel not given.
+    pub fn convolve_sum(
+        &self,
+        w: usize,
+        h: usize,
+        fields: &[&[f32]],
+        kernels: &[&Kernel],
+        outputs: &[Vec<(usize, usize)>],
+    ) -> Vec<Vec<f32>> {
         let r = kernels.first().map_or(0, |k| k.radius());
         assert!(
             kernels.iter().all(|k| k.radius() == r),
@@ -191,16 +211,23 @@ impl Convolver {
             w > 2 * r && h > 2 * r,
             "field {w}x{h} smaller than kernel radius {r}"
         );
+        let usage = Usage::of(fields.len(), kernels.len(), outputs);
         let method = match self.method {
-            Method::Auto => choose(w, h, r, fields.len(), kernels.len(), jobs.len()),
+            Method::Auto => choose(w, h, r, &usage),
             m => m,
         };
         match method {
-            Method::Direct => jobs
+            Method::Direct => outputs
                 .iter()
-                .map(|&(f, k)| direct_valid(w, h, fields[f], kernels[k]))
+                .map(|terms| {
+                    let mut out = zeroed((w - 2 * r) * (h - 2 * r));
+                    for &(f, k) in terms {
+                        direct_add(w, h, fields[f], kernels[k], &mut out);
+                    }
+                    out
+                })
                 .collect(),
-            _ => self.fft_valid(w, h, fields, kernels, jobs),
+            _ => self.fft_valid(w, h, fields, kernels, outputs, &usage),
         }
     }
 
@@ -229,9 +256,10 @@ impl Convolver {
         h: usize,
         fields: &[&[f32]],
         kernels: &[&Kernel],
-        jobs: &[(usize, usize)],
+        outputs: &[Vec<(usize, usize)>],
+        usage: &Usage,
     ) -> Vec<Vec<f32>> {
-        let r = kernels[0].radius();
+        let r = kernels.first().map_or(0, |k| k.radius());
         let p = self.plans(smooth_len(w, true), smooth_len(h, false));
         let spectrum_of_field = |f: usize| {
             let rows: Vec<(usize, &[f32])> =
@@ -239,46 +267,108 @@ impl Convolver {
             forward(&p, &rows)
         };
         let field_spectra: Vec<Option<Vec<Complex32>>> = (0..fields.len())
-            .map(|f| jobs.iter().any(|j| j.0 == f).then(|| spectrum_of_field(f)))
+            .map(|f| usage.fields[f].then(|| spectrum_of_field(f)))
             .collect();
         let kernel_spectra: Vec<Option<Vec<Complex32>>> = (0..kernels.len())
-            .map(|k| {
-                jobs.iter()
-                    .any(|j| j.1 == k)
-                    .then(|| kernel_spectrum(&p, kernels[k]))
-            })
+            .map(|k| usage.kernels[k].then(|| kernel_spectrum(&p, kernels[k])))
             .collect();
         let scale = 1.0 / (p.wf * p.hf) as f32;
-        jobs.iter()
-            .map(|&(f, k)| {
-                let (fs, ks) = (
-                    field_spectra[f].as_ref().expect("computed above"),
-                    kernel_spectra[k].as_ref().expect("computed above"),
-                );
-                let mut prod: Vec<Complex32> = fs
-                    .par_iter()
-                    .zip(ks.par_iter())
-                    .map(|(a, b)| a * b * scale)
+        let n = p.cols() * p.hf;
+        outputs
+            .iter()
+            .map(|terms| {
+                let spectra: Vec<(&[Complex32], &[Complex32])> = terms
+                    .iter()
+                    .map(|&(f, k)| {
+                        (
+                            field_spectra[f].as_deref().expect("computed above"),
+                            kernel_spectra[k].as_deref().expect("computed above"),
+                        )
+                    })
                     .collect();
+                // The products summed (and scaled once) here: one inverse transform per output.
+                let mut prod = vec![Complex32::default(); n];
+                prod.par_chunks_mut(PRODUCT_CHUNK)
+                    .enumerate()
+                    .for_each(|(ci, chunk)| {
+                        let at = ci * PRODUCT_CHUNK;
+                        for (fs, ks) in &spectra {
+                            let (fs, ks) = (&fs[at..][..chunk.len()], &ks[at..][..chunk.len()]);
+                            for ((o, a), b) in chunk.iter_mut().zip(fs).zip(ks) {
+                                *o += a * b;
+                            }
+                        }
+                        chunk.iter_mut().for_each(|o| *o *= scale);
+                    });
                 inverse_valid(&p, &mut prod, r..h - r, r..w - r)
             })
             .collect()
     }
 }
 
-/// The algorithm the cost model picks for these sizes.
-fn choose(w: usize, h: usize, r: usize, fields: usize, kernels: usize, jobs: usize) -> Method {
+/// Spectrum samples per parallel task when multiplying spectra (large enough to amortise a
+/// task, small enough to share among threads).
+const PRODUCT_CHUNK: usize = 1 << 14;
+
+/// Which fields and kernels a set of summed outputs uses, and how many terms it has.
+struct Usage {
+    fields: Vec<bool>,
+    kernels: Vec<bool>,
+    outputs: usize,
+    terms: usize,
+}
+
+impl Usage {
+    /// # Panics
+    /// If a term names a field or kernel beyond those given (a programming error).
+    fn of(fields: usize, kernels: usize, outputs: &[Vec<(usize, usize)>]) -> Usage {
+        let mut u = Usage {
+            fields: vec![false; fields],
+            kernels: vec![false; kernels],
+            outputs: outputs.len(),
+            terms: 0,
+        };
+        for &(f, k) in outputs.iter().flatten() {
+            assert!(f < fields && k < kernels, "term ({f}, {k}) out of range");
+            u.fields[f] = true;
+            u.kernels[k] = true;
+            u.terms += 1;
+        }
+        u
+    }
+
+    /// Transforms the FFT method needs: one forward per field and per kernel used, one
+    /// inverse per output.
+    fn transforms(&self) -> usize {
+        let used = |v: &[bool]| v.iter().filter(|&&b| b).count();
+        used(&self.fields) + used(&self.kernels) + self.outputs
+    }
+}
+
+/// The algorithm the cost model picks: direct costs one multiply-add per kernel tap, output
+/// pixel and term; FFT costs its transforms.
+fn choose(w: usize, h: usize, r: usize, usage: &Usage) -> Method {
     let s = (2 * r + 1) as f64;
     let out = ((w - 2 * r) * (h - 2 * r)) as f64;
-    let direct = jobs as f64 * out * s * s;
+    let direct = usage.terms as f64 * out * s * s;
     let (wf, hf) = (smooth_len(w, true) as f64, smooth_len(h, false) as f64);
-    let transforms = (fields.min(jobs) + kernels.min(jobs) + jobs) as f64;
-    let fft = transforms * wf * hf * (wf * hf).log2() * FFT_COST_PER_SAMPLE_LOG2 / 2.0;
+    let fft =
+        usage.transforms() as f64 * wf * hf * (wf * hf).log2() * FFT_COST_PER_SAMPLE_LOG2 / 2.0;
     if direct <= fft {
         Method::Direct
     } else {
         Method::Fft
     }
+}
+
+/// A zeroed buffer whose pages have been written, not just mapped. Reading a fresh `calloc`
+/// buffer before writing it (`+=`) maps the shared zero page, and the write that follows
+/// faults again and flushes the TLB of every core running the process: an inter-processor
+/// interrupt per page, which cost a fifth of a depth render's time.
+pub(crate) fn zeroed(n: usize) -> Vec<f32> {
+    let mut v = Vec::with_capacity(n);
+    v.resize(n, 0.0);
+    v
 }
 
 /// Spectrum of real rows placed at the given row indices of an `hf x wf` zero array, stored
@@ -381,12 +471,21 @@ fn inverse_valid(
 
 /// Direct summation of the valid part, parallel over output rows.
 pub fn direct_valid(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f32> {
+    let r = k.radius();
+    let mut out = zeroed((w - 2 * r) * (h - 2 * r));
+    direct_add(w, h, field, k, &mut out);
+    out
+}
+
+/// Adds the valid part of `field` convolved with `k` to `acc` (`(w - 2r) x (h - 2r)`),
+/// parallel over rows.
+fn direct_add(w: usize, h: usize, field: &[f32], k: &Kernel, acc: &mut [f32]) {
     let (r, s) = (k.radius(), k.size());
     let (ow, oh) = (w - 2 * r, h - 2 * r);
+    assert_eq!(acc.len(), ow * oh, "accumulator size");
     // Flipped so that the inner loop walks the input forwards.
     let flipped: Vec<f32> = k.data().iter().rev().copied().collect();
-    let mut out = vec![0.0f32; ow * oh];
-    out.par_chunks_mut(ow).enumerate().for_each(|(oy, acc)| {
+    acc.par_chunks_mut(ow).enumerate().for_each(|(oy, acc)| {
         for a in 0..s {
             let line = &field[(oy + a) * w..][..w];
             for b in 0..s {
@@ -400,7 +499,6 @@ pub fn direct_valid(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f32> {
             }
         }
     });
-    out
 }
 
 #[cfg(test)]
@@ -488,6 +586,52 @@ mod tests {
             let err = max_abs_error(out, &want);
             assert!(err < 1e-4, "job {f},{k}: {err}");
         }
+    }
+
+    #[test]
+    fn summed_outputs_match_the_sum_of_separate_convolutions() {
+        // Two fields split between two asymmetric kernels, as a depth layer's shares are.
+        let (w, h) = (41, 23);
+        let fields: Vec<Vec<f32>> = (0..3).map(|s| pseudo_random(w * h, 11 + s)).collect();
+        let mut k1 = pseudo_random(49, 8);
+        k1[1] = 4.0;
+        let mut k2 = pseudo_random(49, 9);
+        k2[47] = -3.0;
+        let ks = [Kernel::new(3, k1), Kernel::new(3, k2)];
+        let refs: Vec<&[f32]> = fields.iter().map(|f| f.as_slice()).collect();
+        let outputs = vec![
+            vec![(0, 0), (1, 1)],
+            vec![(2, 1)],
+            vec![(0, 1), (1, 0), (2, 0)],
+            vec![],
+        ];
+        for method in [Method::Direct, Method::Fft, Method::Auto] {
+            let got = Convolver::new(method).convolve_sum(w, h, &refs, &[&ks[0], &ks[1]], &outputs);
+            assert_eq!(got.len(), outputs.len());
+            for (out, terms) in got.iter().zip(&outputs) {
+                let mut want = vec![0.0; (w - 6) * (h - 6)];
+                for &(f, k) in terms {
+                    let one = reference(w, h, &fields[f], &ks[k]);
+                    want.iter_mut().zip(one).for_each(|(a, b)| *a += b);
+                }
+                let err = max_abs_error(out, &want);
+                assert!(err < 1e-4, "{method:?} {terms:?}: {err}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_cost_model_counts_one_inverse_transform_per_summed_output() {
+        // A depth layer: 8 fields (two shares of RGB + opacity), two kernels, 4 outputs.
+        let outputs: Vec<Vec<(usize, usize)>> = (0..4).map(|c| vec![(c, 0), (c + 4, 1)]).collect();
+        let u = Usage::of(8, 2, &outputs);
+        assert_eq!((u.transforms(), u.terms), (14, 8));
+        // The same convolutions as separate jobs need 8 inverse transforms.
+        let separate: Vec<Vec<(usize, usize)>> =
+            outputs.iter().flatten().map(|&t| vec![t]).collect();
+        assert_eq!(Usage::of(8, 2, &separate).transforms(), 18);
+        // Fields and kernels no term uses cost nothing.
+        assert_eq!(Usage::of(5, 3, &[vec![(4, 2)]]).transforms(), 3);
     }
 
     #[test]

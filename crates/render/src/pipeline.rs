@@ -28,7 +28,7 @@
 use rayon::prelude::*;
 
 use crate::composite::Accumulator;
-use crate::convolve::{Convolver, Kernel, Method};
+use crate::convolve::{zeroed, Convolver, Kernel, Method};
 use crate::fill::{bilinear_taps, dilate, fill_nearest, pull_push};
 use crate::image::{DepthMap, LinearImage};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor};
@@ -341,7 +341,7 @@ impl LayerFields {
         (0..self.fields.len())
             .map(|fi| {
                 let src = &self.fields[fi];
-                let mut out = vec![0.0f32; w * h];
+                let mut out = zeroed(w * h);
                 out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
                     for ty in yt[oy * f..][..f].iter().flatten() {
                         let row = &src[ty * rw..][..rw];
@@ -498,20 +498,25 @@ impl Context<'_> {
         ks.iter().map(|kk| kk.padded(r)).collect()
     }
 
-    /// The convolution jobs for a layer: outputs are colour R G B, then coverage R (G B);
-    /// with a next plane, the same again for the part blurred by its kernels.
-    fn jobs(&self, k: usize) -> Vec<(usize, usize)> {
+    /// The convolution outputs of a layer, each a sum of `(field, kernel)` terms: colour R G
+    /// B, then coverage R (G B); with a next plane, each adds the same convolution of the
+    /// part blurred by its kernels (fields 4 to 7).
+    fn jobs(&self, k: usize) -> Vec<Vec<(usize, usize)>> {
         let base: Vec<(usize, usize)> = if self.mono_layer(k) {
             vec![(0, 0), (1, 0), (2, 0), (3, 0)]
         } else {
             vec![(0, 0), (1, 1), (2, 2), (3, 0), (3, 1), (3, 2)]
         };
         let nk = if self.mono_layer(k) { 1 } else { 3 };
-        let mut jobs = base.clone();
-        if self.uses_next[k] {
-            jobs.extend(base.iter().map(|&(f, kk)| (f + 4, kk + nk)));
-        }
-        jobs
+        base.iter()
+            .map(|&(f, kk)| {
+                let mut terms = vec![(f, kk)];
+                if self.uses_next[k] {
+                    terms.push((f + 4, kk + nk));
+                }
+                terms
+            })
+            .collect()
     }
 
     fn blur_layer(&self, k: usize) -> Blurred {
@@ -532,7 +537,7 @@ impl Context<'_> {
             let input = lf.extract(x0, y0, iw, ih, 1);
             let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
             let ks: Vec<&Kernel> = kernels.iter().collect();
-            self.convolver.convolve_valid(iw, ih, &fields, &ks, &jobs)
+            self.convolver.convolve_sum(iw, ih, &fields, &ks, &jobs)
         } else {
             let coarse: Vec<Kernel> = kernels.iter().map(|kk| coarse_kernel(kk, f)).collect();
             let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
@@ -549,20 +554,12 @@ impl Context<'_> {
             let input = lf.extract(cx0 - rc as isize, cy0 - rc as isize, iw, ih, f);
             let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
             let ks: Vec<&Kernel> = coarse.iter().collect();
-            let small = self.convolver.convolve_valid(iw, ih, &fields, &ks, &jobs);
+            let small = self.convolver.convolve_sum(iw, ih, &fields, &ks, &jobs);
             small
                 .iter()
                 .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))
                 .collect()
         };
-        let mut results = results;
-        if self.uses_next[k] {
-            let half = results.len() / 2;
-            let second = results.split_off(half);
-            for (a, b) in results.iter_mut().zip(second) {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-            }
-        }
         let mut it = results.into_iter();
         let colour: [Vec<f32>; 3] = std::array::from_fn(|_| it.next().expect("three colours"));
         let coverage: [Vec<f32>; 3] = if self.mono_layer(k) {
