@@ -4,59 +4,29 @@
 //! Pull-push (Gortler et al. 1996): average known pixels 2x2 up a pyramid with weights capped
 //! at 1, then push back down, blending each pixel's own value with the bilinearly upsampled
 //! coarser one by its weight. Known pixels (weight 1) keep their values exactly.
-
-use std::collections::VecDeque;
+//!
+//! All three run once per depth layer over its working region, so they are written for speed
+//! (no full-resolution copy in pull-push, row-order passes, a flat queue); the tests check them
+//! against the straightforward versions, bit for bit.
 
 /// Fills the pixels whose `weight` is 0 in each of `fields` (`w x h`, row-major) from the
 /// known pixels around them; `weight` is 1 where known, 0 where unknown. With no known pixel
 /// at all the fields are left as they are.
 pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) {
-    if !weight.iter().any(|&v| v > 0.0) {
+    if !weight.iter().any(|&v| v > 0.0) || !weight.iter().any(|&v| v <= 0.0) {
         return;
     }
     let nf = fields.len();
-    // Level 0: premultiplied values (planar, one Vec per field) and weights.
-    let mut levels: Vec<Level> = vec![Level {
-        w,
-        h,
-        vals: fields
-            .iter()
-            .map(|f| f.iter().zip(weight).map(|(v, a)| v * a).collect())
-            .collect(),
-        weight: weight.to_vec(),
-    }];
-    // Pull: 2x2 sums, then weight capped at 1 (values stay premultiplied by the weight).
+    // Pull: level 1 straight from the fields premultiplied by their weights (level 0), then
+    // 2x2 sums up to one pixel, each level's weights capped at 1 (values stay premultiplied).
+    let mut levels: Vec<Level> = {
+        let fs: Vec<&[f32]> = fields.iter().map(|f| &**f).collect();
+        vec![Level::pull(w, h, weight, nf, |f, i| fs[f][i] * weight[i])]
+    };
     while levels.last().is_some_and(|l| l.w > 1 || l.h > 1) {
-        let fine = levels.last().expect("at least level 0");
-        let (cw, ch) = (fine.w.div_ceil(2), fine.h.div_ceil(2));
-        let mut cwt = vec![0.0f32; cw * ch];
-        let mut cvals = vec![vec![0.0f32; cw * ch]; nf];
-        for y in 0..fine.h {
-            let (frow, crow) = (y * fine.w, (y / 2) * cw);
-            for x in 0..fine.w {
-                cwt[crow + x / 2] += fine.weight[frow + x];
-            }
-            for (cv, fv) in cvals.iter_mut().zip(&fine.vals) {
-                for x in 0..fine.w {
-                    cv[crow + x / 2] += fv[frow + x];
-                }
-            }
-        }
-        for (c, wt) in cwt.iter_mut().enumerate() {
-            if *wt > 1.0 {
-                let keep = 1.0 / *wt;
-                for cv in cvals.iter_mut() {
-                    cv[c] *= keep;
-                }
-                *wt = 1.0;
-            }
-        }
-        levels.push(Level {
-            w: cw,
-            h: ch,
-            vals: cvals,
-            weight: cwt,
-        });
+        let fine = levels.last().expect("at least level 1");
+        let next = Level::pull(fine.w, fine.h, &fine.weight, nf, |f, i| fine.vals[f][i]);
+        levels.push(next);
     }
     // Push: colour (not premultiplied) of each level from coarse to fine; a pixel of weight a
     // keeps its own value and takes (1 - a) of the bilinearly upsampled coarser colour.
@@ -68,34 +38,26 @@ pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) 
         .collect();
     for li in (0..levels.len() - 1).rev() {
         let (lv, cw, ch) = (&levels[li], levels[li + 1].w, levels[li + 1].h);
-        let xt: Vec<(usize, usize, f32)> = (0..lv.w)
-            .map(|x| bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw))
-            .collect();
         let mut fine = vec![vec![0.0f32; lv.w * lv.h]; nf];
-        for y in 0..lv.h {
-            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
-            let wrow = &lv.weight[y * lv.w..][..lv.w];
+        push(lv.w, lv.h, cw, ch, |y, x, taps| {
+            let j = y * lv.w + x;
             for f in 0..nf {
-                let (r0, r1) = (&colour[f][y0 * cw..][..cw], &colour[f][y1 * cw..][..cw]);
-                let own = &lv.vals[f][y * lv.w..][..lv.w];
-                let out = &mut fine[f][y * lv.w..][..lv.w];
-                for x in 0..lv.w {
-                    let (x0, x1, fx) = xt[x];
-                    let top = r0[x0] + fx * (r0[x1] - r0[x0]);
-                    let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-                    out[x] = own[x] + (1.0 - wrow[x]) * (top + fy * (bot - top));
-                }
+                fine[f][j] = lv.vals[f][j] + (1.0 - lv.weight[j]) * upsampled(&colour[f], cw, taps);
             }
-        }
+        });
         colour = fine;
     }
-    for (field, filled) in fields.iter_mut().zip(&colour) {
-        for ((v, &a), &c) in field.iter_mut().zip(weight).zip(filled) {
-            if a <= 0.0 {
-                *v = c;
+    // Level 0: only the unknown pixels change, so only they are computed.
+    let (cw, ch) = (levels[0].w, levels[0].h);
+    push(w, h, cw, ch, |y, x, taps| {
+        let j = y * w + x;
+        let a = weight[j];
+        if a <= 0.0 {
+            for (field, c) in fields.iter_mut().zip(&colour) {
+                field[j] = field[j] * a + (1.0 - a) * upsampled(c, cw, taps);
             }
         }
-    }
+    });
 }
 
 /// One level of the pull-push pyramid.
@@ -104,6 +66,85 @@ struct Level {
     h: usize,
     vals: Vec<Vec<f32>>,
     weight: Vec<f32>,
+}
+
+impl Level {
+    /// The coarser level of a `w x h` level whose `nf` premultiplied values are `val(f, i)`:
+    /// 2x2 sums, added in the fine level's row order, then weights above 1 scaled to 1.
+    fn pull(
+        w: usize,
+        h: usize,
+        weight: &[f32],
+        nf: usize,
+        val: impl Fn(usize, usize) -> f32,
+    ) -> Level {
+        let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+        let sum2x2 = |get: &dyn Fn(usize) -> f32| -> Vec<f32> {
+            let mut out = Vec::with_capacity(cw * ch);
+            for cy in 0..ch {
+                let r0 = 2 * cy * w;
+                let r1 = (2 * cy + 1 < h).then_some(r0 + w);
+                for cx in 0..cw {
+                    let (x0, wide) = (2 * cx, 2 * cx + 1 < w);
+                    let mut s = get(r0 + x0);
+                    if wide {
+                        s += get(r0 + x0 + 1);
+                    }
+                    if let Some(r1) = r1 {
+                        s += get(r1 + x0);
+                        if wide {
+                            s += get(r1 + x0 + 1);
+                        }
+                    }
+                    out.push(s);
+                }
+            }
+            out
+        };
+        let mut cwt = sum2x2(&|i| weight[i]);
+        let mut cvals: Vec<Vec<f32>> = (0..nf).map(|f| sum2x2(&|i| val(f, i))).collect();
+        for (c, wt) in cwt.iter_mut().enumerate() {
+            if *wt > 1.0 {
+                let keep = 1.0 / *wt;
+                for cv in cvals.iter_mut() {
+                    cv[c] *= keep;
+                }
+                *wt = 1.0;
+            }
+        }
+        Level {
+            w: cw,
+            h: ch,
+            vals: cvals,
+            weight: cwt,
+        }
+    }
+}
+
+/// Bilinear taps `(i0, i1, fraction)` down and across.
+type Taps = ((usize, usize, f32), (usize, usize, f32));
+
+/// Calls `at(y, x, taps)` for every pixel of a `w x h` level, with the taps at that pixel into
+/// the `cw x ch` next coarser level (see [`upsampled`]).
+fn push(w: usize, h: usize, cw: usize, ch: usize, mut at: impl FnMut(usize, usize, Taps)) {
+    let xt: Vec<(usize, usize, f32)> = (0..w)
+        .map(|x| bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw))
+        .collect();
+    for y in 0..h {
+        let yt = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
+        for (x, &xt) in xt.iter().enumerate() {
+            at(y, x, (yt, xt));
+        }
+    }
+}
+
+/// The coarse field `c` (`cw` wide) upsampled bilinearly at `taps`.
+#[inline]
+fn upsampled(c: &[f32], cw: usize, ((y0, y1, fy), (x0, x1, fx)): Taps) -> f32 {
+    let (r0, r1) = (&c[y0 * cw..][..cw], &c[y1 * cw..][..cw]);
+    let top = r0[x0] + fx * (r0[x1] - r0[x0]);
+    let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
+    top + fy * (bot - top)
 }
 
 /// The two neighbouring indices and the fraction between them for coordinate `u` on a grid of
@@ -117,96 +158,360 @@ pub fn bilinear_taps(u: f32, n: usize) -> (usize, usize, f32) {
 
 /// Pixels within Chebyshev distance `radius` of a `true` pixel of `mask` (`w x h`).
 pub fn dilate(w: usize, h: usize, mask: &[bool], radius: usize) -> Vec<bool> {
-    // Distance along rows, then the minimum over the rows within reach.
-    let big = usize::MAX / 4;
-    let mut row_d = vec![big; w * h];
-    for y in 0..h {
-        let line = &mut row_d[y * w..][..w];
+    // Within reach along its row, then of such a pixel along its column; the column pass goes
+    // row by row (distances from above, then from below) so that it reads memory in order.
+    let big = u32::MAX / 2;
+    let r = radius.min(big as usize) as u32;
+    let mut near = vec![false; w * h];
+    let mut dist = vec![big; w];
+    for (line, m) in near.chunks_mut(w.max(1)).zip(mask.chunks(w.max(1))) {
         let mut last = big;
-        for x in 0..w {
-            last = if mask[y * w + x] {
-                0
-            } else {
-                last.saturating_add(1)
-            };
-            line[x] = last;
+        for (d, &on) in dist.iter_mut().zip(m) {
+            last = if on { 0 } else { (last + 1).min(big) };
+            *d = last;
         }
         let mut last = big;
-        for x in (0..w).rev() {
-            last = if mask[y * w + x] {
-                0
-            } else {
-                last.saturating_add(1)
-            };
-            line[x] = line[x].min(last);
+        for ((d, &on), out) in dist.iter_mut().zip(m).zip(line.iter_mut()).rev() {
+            last = if on { 0 } else { (last + 1).min(big) };
+            *out = (*d).min(last) <= r;
         }
     }
-    let near: Vec<bool> = row_d.iter().map(|&d| d <= radius).collect();
-    let mut col_d = vec![big; w * h];
-    for x in 0..w {
-        let mut last = big;
-        for y in 0..h {
-            last = if near[y * w + x] {
-                0
-            } else {
-                last.saturating_add(1)
-            };
-            col_d[y * w + x] = last;
-        }
-        let mut last = big;
-        for y in (0..h).rev() {
-            last = if near[y * w + x] {
-                0
-            } else {
-                last.saturating_add(1)
-            };
-            col_d[y * w + x] = col_d[y * w + x].min(last);
+    let mut out = vec![false; w * h];
+    let mut from_above = vec![big; w * h];
+    let mut last = vec![big; w];
+    for (above, line) in from_above.chunks_mut(w.max(1)).zip(near.chunks(w.max(1))) {
+        for ((l, a), &on) in last.iter_mut().zip(above.iter_mut()).zip(line) {
+            *l = if on { 0 } else { (*l + 1).min(big) };
+            *a = *l;
         }
     }
-    col_d.iter().map(|&d| d <= radius).collect()
+    last.fill(big);
+    for ((o, above), line) in out
+        .chunks_mut(w.max(1))
+        .zip(from_above.chunks(w.max(1)))
+        .zip(near.chunks(w.max(1)))
+        .rev()
+    {
+        for (((o, &a), &on), l) in o.iter_mut().zip(above).zip(line).zip(last.iter_mut()) {
+            *l = if on { 0 } else { (*l + 1).min(big) };
+            *o = a.min(*l) <= r;
+        }
+    }
+    out
 }
 
 /// Fills every pixel where `valid` is false with the value of a nearest valid pixel (by
 /// breadth-first search over 8-neighbours, so "nearest" in chessboard distance; ties go to the
 /// first reached). Returns the number of pixels filled, or `None` when no pixel is valid.
 pub fn fill_nearest(w: usize, h: usize, values: &mut [f32], valid: &[bool]) -> Option<usize> {
-    let mut queue: VecDeque<usize> = (0..w * h).filter(|&i| valid[i]).collect();
+    // A border of one pixel that counts as done spares the search its bounds checks.
+    let pw = w + 2;
+    let mut done = vec![true; pw * (h + 2)];
+    let mut vals = vec![0.0f32; pw * (h + 2)];
+    let mut queue: Vec<usize> = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let p0 = (y + 1) * pw + 1;
+        done[p0..][..w].copy_from_slice(&valid[y * w..][..w]);
+        vals[p0..][..w].copy_from_slice(&values[y * w..][..w]);
+        queue.extend((p0..p0 + w).filter(|&p| done[p]));
+    }
     if queue.is_empty() {
         return None;
     }
-    let mut done = valid.to_vec();
-    let mut filled = 0;
-    while let Some(i) = queue.pop_front() {
-        let (y, x) = ((i / w) as isize, (i % w) as isize);
-        for (dy, dx) in [
-            (-1, 0),
-            (1, 0),
-            (0, -1),
-            (0, 1),
-            (-1, -1),
-            (-1, 1),
-            (1, -1),
-            (1, 1),
-        ] {
-            let (ny, nx) = (y + dy, x + dx);
-            if ny < 0 || nx < 0 || ny >= h as isize || nx >= w as isize {
-                continue;
-            }
-            let j = ny as usize * w + nx as usize;
-            if !done[j] {
-                done[j] = true;
-                values[j] = values[i];
-                filled += 1;
-                queue.push_back(j);
+    let seeds = queue.len();
+    let pwi = pw as isize;
+    let steps = [-pwi, pwi, -1, 1, -pwi - 1, -pwi + 1, pwi - 1, pwi + 1];
+    let mut head = 0;
+    while head < queue.len() {
+        let p = queue[head];
+        head += 1;
+        let v = vals[p];
+        for s in steps {
+            let q = p.wrapping_add_signed(s);
+            if !done[q] {
+                done[q] = true;
+                vals[q] = v;
+                queue.push(q);
             }
         }
     }
-    Some(filled)
+    for y in 0..h {
+        values[y * w..][..w].copy_from_slice(&vals[(y + 1) * pw + 1..][..w]);
+    }
+    Some(queue.len() - seeds)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::VecDeque;
+
+    // The straightforward versions the fast ones must equal bit for bit.
+
+    struct RefLevel {
+        w: usize,
+        h: usize,
+        vals: Vec<Vec<f32>>,
+        weight: Vec<f32>,
+    }
+
+    fn reference_pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) {
+        if !weight.iter().any(|&v| v > 0.0) {
+            return;
+        }
+        let nf = fields.len();
+        // Level 0: premultiplied values (planar, one Vec per field) and weights.
+        let mut levels: Vec<RefLevel> = vec![RefLevel {
+            w,
+            h,
+            vals: fields
+                .iter()
+                .map(|f| f.iter().zip(weight).map(|(v, a)| v * a).collect())
+                .collect(),
+            weight: weight.to_vec(),
+        }];
+        // Pull: 2x2 sums, then weight capped at 1 (values stay premultiplied by the weight).
+        while levels.last().is_some_and(|l| l.w > 1 || l.h > 1) {
+            let fine = levels.last().expect("at least level 0");
+            let (cw, ch) = (fine.w.div_ceil(2), fine.h.div_ceil(2));
+            let mut cwt = vec![0.0f32; cw * ch];
+            let mut cvals = vec![vec![0.0f32; cw * ch]; nf];
+            for y in 0..fine.h {
+                let (frow, crow) = (y * fine.w, (y / 2) * cw);
+                for x in 0..fine.w {
+                    cwt[crow + x / 2] += fine.weight[frow + x];
+                }
+                for (cv, fv) in cvals.iter_mut().zip(&fine.vals) {
+                    for x in 0..fine.w {
+                        cv[crow + x / 2] += fv[frow + x];
+                    }
+                }
+            }
+            for (c, wt) in cwt.iter_mut().enumerate() {
+                if *wt > 1.0 {
+                    let keep = 1.0 / *wt;
+                    for cv in cvals.iter_mut() {
+                        cv[c] *= keep;
+                    }
+                    *wt = 1.0;
+                }
+            }
+            levels.push(RefLevel {
+                w: cw,
+                h: ch,
+                vals: cvals,
+                weight: cwt,
+            });
+        }
+        // Push: colour (not premultiplied) of each level from coarse to fine; a pixel of weight a
+        // keeps its own value and takes (1 - a) of the bilinearly upsampled coarser colour.
+        let top = levels.last().expect("top level");
+        let mut colour: Vec<Vec<f32>> = top
+            .vals
+            .iter()
+            .map(|v| vec![v[0] / top.weight[0].max(f32::MIN_POSITIVE)])
+            .collect();
+        for li in (0..levels.len() - 1).rev() {
+            let (lv, cw, ch) = (&levels[li], levels[li + 1].w, levels[li + 1].h);
+            let xt: Vec<(usize, usize, f32)> = (0..lv.w)
+                .map(|x| bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw))
+                .collect();
+            let mut fine = vec![vec![0.0f32; lv.w * lv.h]; nf];
+            for y in 0..lv.h {
+                let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
+                let wrow = &lv.weight[y * lv.w..][..lv.w];
+                for f in 0..nf {
+                    let (r0, r1) = (&colour[f][y0 * cw..][..cw], &colour[f][y1 * cw..][..cw]);
+                    let own = &lv.vals[f][y * lv.w..][..lv.w];
+                    let out = &mut fine[f][y * lv.w..][..lv.w];
+                    for x in 0..lv.w {
+                        let (x0, x1, fx) = xt[x];
+                        let top = r0[x0] + fx * (r0[x1] - r0[x0]);
+                        let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
+                        out[x] = own[x] + (1.0 - wrow[x]) * (top + fy * (bot - top));
+                    }
+                }
+            }
+            colour = fine;
+        }
+        for (field, filled) in fields.iter_mut().zip(&colour) {
+            for ((v, &a), &c) in field.iter_mut().zip(weight).zip(filled) {
+                if a <= 0.0 {
+                    *v = c;
+                }
+            }
+        }
+    }
+
+    fn reference_dilate(w: usize, h: usize, mask: &[bool], radius: usize) -> Vec<bool> {
+        // Distance along rows, then the minimum over the rows within reach.
+        let big = usize::MAX / 4;
+        let mut row_d = vec![big; w * h];
+        for y in 0..h {
+            let line = &mut row_d[y * w..][..w];
+            let mut last = big;
+            for x in 0..w {
+                last = if mask[y * w + x] {
+                    0
+                } else {
+                    last.saturating_add(1)
+                };
+                line[x] = last;
+            }
+            let mut last = big;
+            for x in (0..w).rev() {
+                last = if mask[y * w + x] {
+                    0
+                } else {
+                    last.saturating_add(1)
+                };
+                line[x] = line[x].min(last);
+            }
+        }
+        let near: Vec<bool> = row_d.iter().map(|&d| d <= radius).collect();
+        let mut col_d = vec![big; w * h];
+        for x in 0..w {
+            let mut last = big;
+            for y in 0..h {
+                last = if near[y * w + x] {
+                    0
+                } else {
+                    last.saturating_add(1)
+                };
+                col_d[y * w + x] = last;
+            }
+            let mut last = big;
+            for y in (0..h).rev() {
+                last = if near[y * w + x] {
+                    0
+                } else {
+                    last.saturating_add(1)
+                };
+                col_d[y * w + x] = col_d[y * w + x].min(last);
+            }
+        }
+        col_d.iter().map(|&d| d <= radius).collect()
+    }
+
+    fn reference_fill_nearest(
+        w: usize,
+        h: usize,
+        values: &mut [f32],
+        valid: &[bool],
+    ) -> Option<usize> {
+        let mut queue: VecDeque<usize> = (0..w * h).filter(|&i| valid[i]).collect();
+        if queue.is_empty() {
+            return None;
+        }
+        let mut done = valid.to_vec();
+        let mut filled = 0;
+        while let Some(i) = queue.pop_front() {
+            let (y, x) = ((i / w) as isize, (i % w) as isize);
+            for (dy, dx) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
+                let (ny, nx) = (y + dy, x + dx);
+                if ny < 0 || nx < 0 || ny >= h as isize || nx >= w as isize {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if !done[j] {
+                    done[j] = true;
+                    values[j] = values[i];
+                    filled += 1;
+                    queue.push_back(j);
+                }
+            }
+        }
+        Some(filled)
+    }
+
+    fn pseudo_random(n: usize, seed: u64) -> Vec<f32> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 40) as f32 / (1u64 << 24) as f32
+            })
+            .collect()
+    }
+
+    /// Known blobs with holes of all sizes, on odd and even sizes (the pyramid's edge cases).
+    fn masks() -> Vec<(usize, usize, Vec<bool>)> {
+        let mut out = Vec::new();
+        for (i, &(w, h)) in [(1, 1), (1, 7), (9, 1), (2, 2), (17, 12), (33, 29), (64, 40)]
+            .iter()
+            .enumerate()
+        {
+            let r = pseudo_random(w * h, 100 + i as u64);
+            for thresh in [0.1, 0.5, 0.97] {
+                let m: Vec<bool> = (0..w * h)
+                    .map(|j| {
+                        let (y, x) = (j / w, j % w);
+                        // Bands plus noise: large unknown areas and scattered pixels.
+                        r[j] < thresh && (x * 3 + y) % 11 < 7
+                    })
+                    .collect();
+                out.push((w, h, m));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn pull_push_equals_the_straightforward_version() {
+        for (w, h, m) in masks() {
+            let weight: Vec<f32> = m.iter().map(|&k| f32::from(u8::from(k))).collect();
+            let mut fast: Vec<Vec<f32>> = (0..3).map(|s| pseudo_random(w * h, s)).collect();
+            let mut slow = fast.clone();
+            {
+                let [a, b, c] = &mut fast[..] else {
+                    unreachable!()
+                };
+                pull_push(w, h, &mut [a, b, c], &weight);
+            }
+            {
+                let [a, b, c] = &mut slow[..] else {
+                    unreachable!()
+                };
+                reference_pull_push(w, h, &mut [a, b, c], &weight);
+            }
+            assert_eq!(fast, slow, "{w}x{h}");
+        }
+    }
+
+    #[test]
+    fn dilation_equals_the_straightforward_version() {
+        for (w, h, m) in masks() {
+            for radius in [0, 1, 3, 20] {
+                assert_eq!(
+                    dilate(w, h, &m, radius),
+                    reference_dilate(w, h, &m, radius),
+                    "{w}x{h} r {radius}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn nearest_fill_equals_the_straightforward_version() {
+        for (w, h, m) in masks() {
+            let mut fast = pseudo_random(w * h, 5);
+            let mut slow = fast.clone();
+            let n = fill_nearest(w, h, &mut fast, &m);
+            assert_eq!(n, reference_fill_nearest(w, h, &mut slow, &m), "{w}x{h}");
+            assert_eq!(fast, slow, "{w}x{h}");
+        }
+    }
 
     #[test]
     fn pull_push_keeps_known_pixels_and_fills_a_uniform_hole_exactly() {
