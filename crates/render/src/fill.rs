@@ -7,7 +7,8 @@
 //!
 //! All three run once per depth layer over its working region, so they are written for speed
 //! (no full-resolution copy in pull-push, row-order passes, a flat queue); the tests check them
-//! against the straightforward versions, bit for bit.
+//! against the straightforward versions: dilation and nearest fill bit for bit, pull-push
+//! to rounding (it upsamples one direction at a time).
 
 /// Fills the pixels whose `weight` is 0 in each of `fields` (`w x h`, row-major) from the
 /// known pixels around them; `weight` is 1 where known, 0 where unknown. With no known pixel
@@ -21,11 +22,12 @@ pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) 
     // 2x2 sums up to one pixel, each level's weights capped at 1 (values stay premultiplied).
     let mut levels: Vec<Level> = {
         let fs: Vec<&[f32]> = fields.iter().map(|f| &**f).collect();
-        vec![Level::pull(w, h, weight, nf, |f, i| fs[f][i] * weight[i])]
+        vec![Level::pull(w, h, weight, &fs, true)]
     };
     while levels.last().is_some_and(|l| l.w > 1 || l.h > 1) {
         let fine = levels.last().expect("at least level 1");
-        let next = Level::pull(fine.w, fine.h, &fine.weight, nf, |f, i| fine.vals[f][i]);
+        let vals: Vec<&[f32]> = fine.vals.iter().map(Vec::as_slice).collect();
+        let next = Level::pull(fine.w, fine.h, &fine.weight, &vals, false);
         levels.push(next);
     }
     // Push: colour (not premultiplied) of each level from coarse to fine; a pixel of weight a
@@ -39,22 +41,31 @@ pub fn pull_push(w: usize, h: usize, fields: &mut [&mut [f32]], weight: &[f32]) 
     for li in (0..levels.len() - 1).rev() {
         let (lv, cw, ch) = (&levels[li], levels[li + 1].w, levels[li + 1].h);
         let mut fine = vec![vec![0.0f32; lv.w * lv.h]; nf];
-        push(lv.w, lv.h, cw, ch, |y, x, taps| {
-            let j = y * lv.w + x;
-            for f in 0..nf {
-                fine[f][j] = lv.vals[f][j] + (1.0 - lv.weight[j]) * upsampled(&colour[f], cw, taps);
+        let skip_none = |_| false;
+        push_rows(lv.w, lv.h, &colour, cw, ch, skip_none, |y, down, xt| {
+            let wrow = &lv.weight[y * lv.w..][..lv.w];
+            for ((out, own), d) in fine.iter_mut().zip(&lv.vals).zip(down) {
+                let out = &mut out[y * lv.w..][..lv.w];
+                let own = &own[y * lv.w..][..lv.w];
+                for x in 0..lv.w {
+                    out[x] = own[x] + (1.0 - wrow[x]) * across(d, xt[x]);
+                }
             }
         });
         colour = fine;
     }
     // Level 0: only the unknown pixels change, so only they are computed.
     let (cw, ch) = (levels[0].w, levels[0].h);
-    push(w, h, cw, ch, |y, x, taps| {
-        let j = y * w + x;
-        let a = weight[j];
-        if a <= 0.0 {
-            for (field, c) in fields.iter_mut().zip(&colour) {
-                field[j] = field[j] * a + (1.0 - a) * upsampled(c, cw, taps);
+    let known_row = |y: usize| weight[y * w..][..w].iter().all(|&a| a > 0.0);
+    push_rows(w, h, &colour, cw, ch, known_row, |y, down, xt| {
+        let wrow = &weight[y * w..][..w];
+        for (field, d) in fields.iter_mut().zip(down) {
+            let row = &mut field[y * w..][..w];
+            for x in 0..w {
+                let a = wrow[x];
+                if a <= 0.0 {
+                    row[x] = row[x] * a + (1.0 - a) * across(d, xt[x]);
+                }
             }
         }
     });
@@ -69,40 +80,14 @@ struct Level {
 }
 
 impl Level {
-    /// The coarser level of a `w x h` level whose `nf` premultiplied values are `val(f, i)`:
-    /// 2x2 sums, added in the fine level's row order, then weights above 1 scaled to 1.
-    fn pull(
-        w: usize,
-        h: usize,
-        weight: &[f32],
-        nf: usize,
-        val: impl Fn(usize, usize) -> f32,
-    ) -> Level {
+    /// The coarser level of a `w x h` level with weights `weight` and values `vals`
+    /// (premultiplied by the weights, or multiplied here when `premultiply`): 2x2 sums
+    /// ([`sum2x2`]), then weights above 1 scaled to 1.
+    fn pull(w: usize, h: usize, weight: &[f32], vals: &[&[f32]], premultiply: bool) -> Level {
         let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
-        let sum2x2 = |get: &dyn Fn(usize) -> f32| -> Vec<f32> {
-            let mut out = Vec::with_capacity(cw * ch);
-            for cy in 0..ch {
-                let r0 = 2 * cy * w;
-                let r1 = (2 * cy + 1 < h).then_some(r0 + w);
-                for cx in 0..cw {
-                    let (x0, wide) = (2 * cx, 2 * cx + 1 < w);
-                    let mut s = get(r0 + x0);
-                    if wide {
-                        s += get(r0 + x0 + 1);
-                    }
-                    if let Some(r1) = r1 {
-                        s += get(r1 + x0);
-                        if wide {
-                            s += get(r1 + x0 + 1);
-                        }
-                    }
-                    out.push(s);
-                }
-            }
-            out
-        };
-        let mut cwt = sum2x2(&|i| weight[i]);
-        let mut cvals: Vec<Vec<f32>> = (0..nf).map(|f| sum2x2(&|i| val(f, i))).collect();
+        let mut cwt = sum2x2(w, h, weight, None);
+        let by = premultiply.then_some(weight);
+        let mut cvals: Vec<Vec<f32>> = vals.iter().map(|v| sum2x2(w, h, v, by)).collect();
         for (c, wt) in cwt.iter_mut().enumerate() {
             if *wt > 1.0 {
                 let keep = 1.0 / *wt;
@@ -121,30 +106,73 @@ impl Level {
     }
 }
 
-/// Bilinear taps `(i0, i1, fraction)` down and across.
-type Taps = ((usize, usize, f32), (usize, usize, f32));
+/// 2x2 sums of a `w x h` level `src` (times `by`, when given), each added in the level's row
+/// order: `((a00 + a01) + a10) + a11`.
+fn sum2x2(w: usize, h: usize, src: &[f32], by: Option<&[f32]>) -> Vec<f32> {
+    let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+    let (pairs, odd) = (w / 2, w % 2 == 1);
+    let mut out = vec![0.0f32; cw * ch];
+    let mut scratch = vec![0.0f32; if by.is_some() { w } else { 0 }];
+    for (cy, o) in out.chunks_mut(cw.max(1)).enumerate() {
+        for y in (2 * cy..(2 * cy + 2).min(h)).take(2) {
+            let mut line = &src[y * w..][..w];
+            if let Some(by) = by {
+                let m = &by[y * w..][..w];
+                scratch
+                    .iter_mut()
+                    .zip(line)
+                    .zip(m)
+                    .for_each(|((s, v), a)| *s = v * a);
+                line = &scratch;
+            }
+            let first = y == 2 * cy;
+            for (c, p) in o.iter_mut().zip(line.chunks_exact(2)) {
+                *c = if first { p[0] } else { *c + p[0] } + p[1];
+            }
+            if odd {
+                o[pairs] = if first {
+                    line[w - 1]
+                } else {
+                    o[pairs] + line[w - 1]
+                };
+            }
+        }
+    }
+    out
+}
 
-/// Calls `at(y, x, taps)` for every pixel of a `w x h` level, with the taps at that pixel into
-/// the `cw x ch` next coarser level (see [`upsampled`]).
-fn push(w: usize, h: usize, cw: usize, ch: usize, mut at: impl FnMut(usize, usize, Taps)) {
+/// For each row `y` of a `w x h` level not skipped: `row(y, down, xt)`, where `down[f]` is
+/// `coarse[f]` (`cw x ch`, the next coarser level) interpolated down to the row and `xt` the
+/// taps across (see [`across`]): bilinear upsampling, one direction at a time.
+fn push_rows(
+    w: usize,
+    h: usize,
+    coarse: &[Vec<f32>],
+    cw: usize,
+    ch: usize,
+    skip: impl Fn(usize) -> bool,
+    mut row: impl FnMut(usize, &[Vec<f32>], &[(usize, usize, f32)]),
+) {
     let xt: Vec<(usize, usize, f32)> = (0..w)
         .map(|x| bilinear_taps((x as f32 + 0.5) / 2.0 - 0.5, cw))
         .collect();
-    for y in 0..h {
-        let yt = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
-        for (x, &xt) in xt.iter().enumerate() {
-            at(y, x, (yt, xt));
+    let mut down = vec![vec![0.0f32; cw]; coarse.len()];
+    for y in (0..h).filter(|&y| !skip(y)) {
+        let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / 2.0 - 0.5, ch);
+        for (d, c) in down.iter_mut().zip(coarse) {
+            let (r0, r1) = (&c[y0 * cw..][..cw], &c[y1 * cw..][..cw]);
+            for ((o, a), b) in d.iter_mut().zip(r0).zip(r1) {
+                *o = a + fy * (b - a);
+            }
         }
+        row(y, &down, &xt);
     }
 }
 
-/// The coarse field `c` (`cw` wide) upsampled bilinearly at `taps`.
+/// A row interpolated at taps `(x0, x1, fx)`.
 #[inline]
-fn upsampled(c: &[f32], cw: usize, ((y0, y1, fy), (x0, x1, fx)): Taps) -> f32 {
-    let (r0, r1) = (&c[y0 * cw..][..cw], &c[y1 * cw..][..cw]);
-    let top = r0[x0] + fx * (r0[x1] - r0[x0]);
-    let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-    top + fy * (bot - top)
+fn across(line: &[f32], (x0, x1, fx): (usize, usize, f32)) -> f32 {
+    line[x0] + fx * (line[x1] - line[x0])
 }
 
 /// The two neighbouring indices and the fraction between them for coordinate `u` on a grid of
@@ -246,7 +274,7 @@ mod tests {
     use super::*;
     use std::collections::VecDeque;
 
-    // The straightforward versions the fast ones must equal bit for bit.
+    // The straightforward versions the fast ones are checked against.
 
     struct RefLevel {
         w: usize,
@@ -468,7 +496,7 @@ mod tests {
     }
 
     #[test]
-    fn pull_push_equals_the_straightforward_version() {
+    fn pull_push_matches_the_straightforward_version() {
         for (w, h, m) in masks() {
             let weight: Vec<f32> = m.iter().map(|&k| f32::from(u8::from(k))).collect();
             let mut fast: Vec<Vec<f32>> = (0..3).map(|s| pseudo_random(w * h, s)).collect();
@@ -485,7 +513,17 @@ mod tests {
                 };
                 reference_pull_push(w, h, &mut [a, b, c], &weight);
             }
-            assert_eq!(fast, slow, "{w}x{h}");
+            // Known pixels keep their values exactly; filled ones agree to rounding (the
+            // fast version upsamples one direction at a time).
+            let before: Vec<Vec<f32>> = (0..3).map(|s| pseudo_random(w * h, s)).collect();
+            for ((f, s), b) in fast.iter().zip(&slow).zip(&before) {
+                for j in 0..w * h {
+                    if m[j] {
+                        assert_eq!(f[j], b[j], "{w}x{h} known pixel {j}");
+                    }
+                    assert!((f[j] - s[j]).abs() < 1e-6, "{w}x{h} {j}: {} {}", f[j], s[j]);
+                }
+            }
         }
     }
 

@@ -4,7 +4,11 @@
 //! among the target pixels by area overlap, keeping the centre on the centre; the result sums
 //! to 1. Trimming drops a border that holds less than [`TRIM_ENERGY`] of the light.
 
+use rayon::prelude::*;
+
 use crate::convolve::Kernel;
+use crate::fill::bilinear_taps;
+use crate::layers::Rect;
 
 /// Fraction of a PSF's light that trimming may drop from its border (renormalised after).
 pub const TRIM_ENERGY: f64 = 1e-6;
@@ -194,6 +198,40 @@ pub fn reduce_factor(k: &Kernel, tolerance: f64, min_coarse_px: usize) -> usize 
         best = f;
     }
     best
+}
+
+/// Bilinear upsampling of a coarse field (`cw x ch` cells, cell `(0, 0)` at coarse
+/// coordinates `(cx0, cy0)`, each `f` frame pixels wide) onto the frame region `out`.
+pub(crate) fn upsample(
+    s: &[f32],
+    cw: usize,
+    ch: usize,
+    cx0: isize,
+    cy0: isize,
+    f: usize,
+    out: Rect,
+) -> Vec<f32> {
+    let ff = f as f32;
+    let xt: Vec<(usize, usize, f32)> = (out.x0..out.x1)
+        .map(|x| bilinear_taps((x as f32 + 0.5) / ff - 0.5 - cx0 as f32, cw))
+        .collect();
+    let mut o = vec![0.0f32; out.width() * out.height()];
+    o.par_chunks_mut(out.width()).enumerate().for_each_init(
+        || vec![0.0f32; cw],
+        |col, (ry, line)| {
+            // Down first, on the coarse row, then across at each output pixel.
+            let y = out.y0 + ry;
+            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / ff - 0.5 - cy0 as f32, ch);
+            let (r0, r1) = (&s[y0 * cw..][..cw], &s[y1 * cw..][..cw]);
+            for ((c, a), b) in col.iter_mut().zip(r0).zip(r1) {
+                *c = a + fy * (b - a);
+            }
+            for (v, &(x0, x1, fx)) in line.iter_mut().zip(&xt) {
+                *v = col[x0] + fx * (col[x1] - col[x0]);
+            }
+        },
+    );
+    o
 }
 
 #[cfg(test)]

@@ -28,10 +28,10 @@
 use rayon::prelude::*;
 
 use crate::composite::Accumulator;
-use crate::convolve::{zeroed, Convolver, Kernel, Method};
-use crate::fill::{bilinear_taps, dilate, fill_nearest, pull_push};
+use crate::convolve::{Convolver, Kernel, Method};
+use crate::fill::{dilate, fill_nearest, pull_push};
 use crate::image::{DepthMap, LinearImage};
-use crate::kernel::{coarse_kernel, kernel_for, reduce_factor};
+use crate::kernel::{coarse_kernel, kernel_for, reduce_factor, upsample};
 use crate::layers::{Assignment, Rect, Role};
 use crate::RenderError;
 
@@ -341,20 +341,34 @@ impl LayerFields {
         (0..self.fields.len())
             .map(|fi| {
                 let src = &self.fields[fi];
-                let mut out = zeroed(w * h);
-                out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
-                    for ty in yt[oy * f..][..f].iter().flatten() {
-                        let row = &src[ty * rw..][..rw];
-                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
-                            for t in tx.iter().flatten() {
-                                *v += row[*t];
+                // Every pixel is written (not added to), so fresh pages need no zeroing pass.
+                let mut out = vec![0.0f32; w * h];
+                if f == 1 {
+                    out.par_chunks_mut(w).zip(&yt).for_each(|(line, ty)| {
+                        if let Some(ty) = ty {
+                            let row = &src[ty * rw..][..rw];
+                            for (v, tx) in line.iter_mut().zip(&xt) {
+                                *v = tx.map_or(0.0, |t| row[t]);
                             }
                         }
-                    }
-                    if f > 1 {
-                        line.iter_mut().for_each(|v| *v *= norm);
-                    }
-                });
+                    });
+                    return out;
+                }
+                out.par_chunks_mut(w).enumerate().for_each_init(
+                    || vec![0.0f32; rw],
+                    |rows, (oy, line)| {
+                        // The block's rows summed first, then its columns.
+                        rows.fill(0.0);
+                        for ty in yt[oy * f..][..f].iter().flatten() {
+                            let row = &src[ty * rw..][..rw];
+                            rows.iter_mut().zip(row).for_each(|(a, b)| *a += b);
+                        }
+                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
+                            let sum: f32 = tx.iter().flatten().map(|&t| rows[t]).sum();
+                            *v = sum * norm;
+                        }
+                    },
+                );
                 out
             })
             .collect()
@@ -580,35 +594,4 @@ impl Context<'_> {
             },
         }
     }
-}
-
-/// Bilinear upsampling of a coarse field (`cw x ch` cells, cell `(0, 0)` at coarse
-/// coordinates `(cx0, cy0)`, each `f` frame pixels wide) onto the frame region `out`.
-fn upsample(
-    s: &[f32],
-    cw: usize,
-    ch: usize,
-    cx0: isize,
-    cy0: isize,
-    f: usize,
-    out: Rect,
-) -> Vec<f32> {
-    let ff = f as f32;
-    let xt: Vec<(usize, usize, f32)> = (out.x0..out.x1)
-        .map(|x| bilinear_taps((x as f32 + 0.5) / ff - 0.5 - cx0 as f32, cw))
-        .collect();
-    let mut o = vec![0.0f32; out.width() * out.height()];
-    o.par_chunks_mut(out.width())
-        .enumerate()
-        .for_each(|(ry, line)| {
-            let y = out.y0 + ry;
-            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / ff - 0.5 - cy0 as f32, ch);
-            let (r0, r1) = (&s[y0 * cw..][..cw], &s[y1 * cw..][..cw]);
-            for (v, &(x0, x1, fx)) in line.iter_mut().zip(&xt) {
-                let top = r0[x0] + fx * (r0[x1] - r0[x0]);
-                let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-                *v = top + fy * (bot - top);
-            }
-        });
-    o
 }
