@@ -225,3 +225,43 @@ fn bad_inputs_exit_2_and_leave_no_output() {
         "pupil",
     );
 }
+
+/// `--quiet` silences stderr entirely: no progress bar and no notices. Without it the one
+/// notice a render can give (depth holes filled) is there, so the test sees the switch work;
+/// the progress bar itself stays hidden here because stderr is not a terminal.
+#[test]
+fn quiet_renders_write_nothing_to_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let holes = dir.path().join("holes.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(W, H, |x, y| {
+        image::Luma([if x < 3 && y < 2 { 0 } else { depth_mm(x, y) }])
+    })
+    .save(&holes)
+    .unwrap();
+    let (photo, _) = scene();
+    let run = |quiet: bool| {
+        let mut cmd = vsi();
+        cmd.args(["render", "myopia", "--image"])
+            .arg(&photo)
+            .arg("--depth")
+            .arg(&holes)
+            .args(["--depth-unit", "mm", "--fill-holes", "--fov-deg", "40"]);
+        if quiet {
+            cmd.arg("--quiet");
+        }
+        let out = cmd
+            .arg("-o")
+            .arg(dir.path().join("seen.png"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stderr).unwrap()
+    };
+    let loud = run(false);
+    assert!(loud.contains("filled 6 depth holes"), "{loud}");
+    assert_eq!(run(true), "");
+}

@@ -137,6 +137,34 @@ fn identity_psfs_give_back_the_image() {
     }
 }
 
+/// `progress(done, total)` comes once per non-empty layer, in order, with the same total:
+/// planes that no pixel uses are not counted, and batches of layers in flight keep the order.
+#[test]
+fn progress_is_reported_once_per_non_empty_layer() {
+    let (w, h) = (48, 32);
+    let img = textured(w, h, 3);
+    let depth: Vec<f32> = pseudo_random(w * h, 4).iter().map(|v| 2.0 * v).collect();
+    let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+    // Two planes beyond every depth: nothing is assigned to them.
+    let mut planes_d = plan_planes(&depth, 0.25);
+    planes_d.extend([4.0, 5.0]);
+    let planes = defocus_planes(&planes_d, PUPIL_MM, 0.0, ARCMIN);
+    for in_flight in [1, 3, 0] {
+        let calls = std::sync::Mutex::new(Vec::new());
+        let settings = RenderSettings {
+            layers_in_flight: in_flight,
+            ..RenderSettings::default()
+        };
+        let record = |done: usize, total: usize| calls.lock().unwrap().push((done, total));
+        let out = render(&img, &depth, &planes, &settings, &record).unwrap();
+        let calls = calls.into_inner().unwrap();
+        let n = out.layers.len();
+        assert!(n >= 5 && n < planes.len(), "{n} of {} layers", planes.len());
+        let want: Vec<(usize, usize)> = (1..=n).map(|d| (d, n)).collect();
+        assert_eq!(calls, want, "{in_flight} in flight");
+    }
+}
+
 /// A bar at 3 D in front of a wall at 0.5 D.
 fn bar_scene(w: usize, h: usize, bar: [f32; 3], wall: [f32; 3]) -> (LinearImage, DepthMap) {
     let (x0, x1) = (w / 2 - 10, w / 2 + 10);
