@@ -7,7 +7,6 @@
 
 use rayon::prelude::*;
 
-use crate::convolve::zeroed;
 use crate::image::LinearImage;
 use crate::layers::Rect;
 
@@ -21,6 +20,8 @@ pub struct Accumulator {
     height: usize,
     colour: [Vec<f32>; 3],
     coverage: [Vec<f32>; 3],
+    /// Rows no layer has reached yet, still as allocated.
+    fresh: Vec<bool>,
 }
 
 impl Accumulator {
@@ -29,9 +30,9 @@ impl Accumulator {
         Accumulator {
             width,
             height,
-            // Written zeros: `over` reads before it writes (see `zeroed`).
-            colour: std::array::from_fn(|_| zeroed(width * height)),
-            coverage: std::array::from_fn(|_| zeroed(width * height)),
+            colour: std::array::from_fn(|_| vec![0.0; width * height]),
+            coverage: std::array::from_fn(|_| vec![0.0; width * height]),
+            fresh: vec![true; height],
         }
     }
 
@@ -39,10 +40,19 @@ impl Accumulator {
     /// premultiplied, `coverage[c]` its opacity, both `region.width() x region.height()`.
     pub fn over(&mut self, region: Rect, colour: [&[f32]; 3], coverage: [&[f32]; 3]) {
         let (rw, w) = (region.width(), self.width);
+        let fresh = &self.fresh[region.y0..region.y1];
         for c in 0..3 {
             let rows_c = self.colour[c][region.y0 * w..region.y1 * w].par_chunks_mut(w);
             let rows_a = self.coverage[c][region.y0 * w..region.y1 * w].par_chunks_mut(w);
             rows_c.zip(rows_a).enumerate().for_each(|(ry, (dc, da))| {
+                if fresh[ry] {
+                    // Zeros written before the blend reads them: a read of a fresh page maps
+                    // the shared zero page, and the write after it then flushes the TLB of
+                    // every core (an interrupt per page, a fifth of a depth render). Row by
+                    // row, as layers arrive, so the composite is not resident up front.
+                    dc.fill(0.0);
+                    da.fill(0.0);
+                }
                 let src_c = &colour[c][ry * rw..][..rw];
                 let src_a = &coverage[c][ry * rw..][..rw];
                 let dc = &mut dc[region.x0..region.x1];
@@ -54,6 +64,7 @@ impl Accumulator {
                 }
             });
         }
+        self.fresh[region.y0..region.y1].fill(false);
     }
 
     /// Coverage of channel `c` (1 where the layers cover the pixel fully).
