@@ -1,14 +1,13 @@
-//! A layer's fields over a region of the frame, and the resampling between the frame and a
-//! coarse grid for reduced-resolution convolution.
+//! A layer's fields over a region of the frame, sampled onto the convolution's input grid
+//! (full resolution, or box-reduced for reduced-resolution convolution).
 //!
 //! Conventions: fields are planar `f32`, row-major over their region; outside the region a
 //! field is zero, and outside the frame the frame's edge is replicated (the scene extended
-//! beyond the frame). A coarse cell `m` covers frame pixels `[m f, m f + f)` along each axis;
-//! box reduction averages them, and upsampling interpolates bilinearly between cell centres.
+//! beyond the frame). A coarse cell `m` covers frame pixels `[m f, m f + f)` along each axis,
+//! and box reduction averages them (the way back is [`crate::kernel::upsample`]).
 
 use rayon::prelude::*;
 
-use crate::fill::bilinear_taps;
 use crate::layers::Rect;
 
 /// Premultiplied colour (3) and opacity (1) of a layer over a region of the frame; zero
@@ -60,53 +59,36 @@ impl LayerFields {
         (0..self.fields.len())
             .map(|fi| {
                 let src = &self.fields[fi];
+                // Every pixel is written (not added to), so fresh pages need no zeroing pass.
                 let mut out = vec![0.0f32; w * h];
-                out.par_chunks_mut(w).enumerate().for_each(|(oy, line)| {
-                    for ty in yt[oy * f..][..f].iter().flatten() {
-                        let row = &src[ty * rw..][..rw];
-                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
-                            for t in tx.iter().flatten() {
-                                *v += row[*t];
+                if f == 1 {
+                    out.par_chunks_mut(w).zip(&yt).for_each(|(line, ty)| {
+                        if let Some(ty) = ty {
+                            let row = &src[ty * rw..][..rw];
+                            for (v, tx) in line.iter_mut().zip(&xt) {
+                                *v = tx.map_or(0.0, |t| row[t]);
                             }
                         }
-                    }
-                    if f > 1 {
-                        line.iter_mut().for_each(|v| *v *= norm);
-                    }
-                });
+                    });
+                    return out;
+                }
+                out.par_chunks_mut(w).enumerate().for_each_init(
+                    || vec![0.0f32; rw],
+                    |rows, (oy, line)| {
+                        // The block's rows summed first, then its columns.
+                        rows.fill(0.0);
+                        for ty in yt[oy * f..][..f].iter().flatten() {
+                            let row = &src[ty * rw..][..rw];
+                            rows.iter_mut().zip(row).for_each(|(a, b)| *a += b);
+                        }
+                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
+                            let sum: f32 = tx.iter().flatten().map(|&t| rows[t]).sum();
+                            *v = sum * norm;
+                        }
+                    },
+                );
                 out
             })
             .collect()
     }
-}
-
-/// Bilinear upsampling of a coarse field (`cw x ch` cells, cell `(0, 0)` at coarse
-/// coordinates `(cx0, cy0)`, each `f` frame pixels wide) onto the frame region `out`.
-pub(crate) fn upsample(
-    s: &[f32],
-    cw: usize,
-    ch: usize,
-    cx0: isize,
-    cy0: isize,
-    f: usize,
-    out: Rect,
-) -> Vec<f32> {
-    let ff = f as f32;
-    let xt: Vec<(usize, usize, f32)> = (out.x0..out.x1)
-        .map(|x| bilinear_taps((x as f32 + 0.5) / ff - 0.5 - cx0 as f32, cw))
-        .collect();
-    let mut o = vec![0.0f32; out.width() * out.height()];
-    o.par_chunks_mut(out.width())
-        .enumerate()
-        .for_each(|(ry, line)| {
-            let y = out.y0 + ry;
-            let (y0, y1, fy) = bilinear_taps((y as f32 + 0.5) / ff - 0.5 - cy0 as f32, ch);
-            let (r0, r1) = (&s[y0 * cw..][..cw], &s[y1 * cw..][..cw]);
-            for (v, &(x0, x1, fx)) in line.iter_mut().zip(&xt) {
-                let top = r0[x0] + fx * (r0[x1] - r0[x0]);
-                let bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-                *v = top + fy * (bot - top);
-            }
-        });
-    o
 }
