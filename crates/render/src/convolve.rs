@@ -94,21 +94,14 @@ impl Kernel {
 /// kernels of about 11 x 11 for a single job.
 const FFT_COST_PER_SAMPLE_LOG2: f64 = 2.0;
 
-/// Smallest 7-smooth number (factors 2, 3, 5, 7 only) that is `>= n`; even when `even`.
+/// Smallest 7-smooth number (factors 2, 3, 5, 7 only) that is `>= n`; even when `even` (a
+/// real FFT's length).
 pub fn smooth_len(n: usize, even: bool) -> usize {
-    let mut m = n.max(1);
-    loop {
-        let mut k = m;
-        for p in [2, 3, 5, 7] {
-            while k.is_multiple_of(p) {
-                k /= p;
-            }
-        }
-        if k == 1 && (!even || m.is_multiple_of(2)) {
-            return m;
-        }
-        m += 1;
+    let mut m = optics::psf::fourier::next_smooth(n);
+    while even && !m.is_multiple_of(2) {
+        m = optics::psf::fourier::next_smooth(m + 1);
     }
+    m
 }
 
 /// Which algorithm [`Convolver::convolve_valid`] uses.
