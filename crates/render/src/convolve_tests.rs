@@ -2,6 +2,7 @@
 //! summed outputs against sums of separate convolutions, and the cost model's transform count.
 
 use super::*;
+use crate::test_support::pseudo_random;
 
 /// The definition, summed in f64 with explicit indices.
 fn reference(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f64> {
@@ -23,18 +24,6 @@ fn reference(w: usize, h: usize, field: &[f32], k: &Kernel) -> Vec<f64> {
         }
     }
     out
-}
-
-fn pseudo_random(n: usize, seed: u64) -> Vec<f32> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        })
-        .collect()
 }
 
 /// Largest `|got - want|` over two equally long sequences.

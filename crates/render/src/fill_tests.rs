@@ -1,6 +1,7 @@
 //! Tests of the fills, and the straightforward versions the fast ones are checked against.
 
 use super::*;
+use crate::test_support::pseudo_random;
 use std::collections::VecDeque;
 
 struct RefLevel {
@@ -181,18 +182,6 @@ fn reference_fill_nearest(w: usize, h: usize, values: &mut [f32], valid: &[bool]
         }
     }
     Some(filled)
-}
-
-fn pseudo_random(n: usize, seed: u64) -> Vec<f32> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        })
-        .collect()
 }
 
 /// Known blobs with holes of all sizes, on odd and even sizes (the pyramid's edge cases).

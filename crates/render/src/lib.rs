@@ -18,6 +18,8 @@ pub mod layers;
 pub mod matte;
 pub mod pipeline;
 mod resample;
+#[cfg(test)]
+mod test_support;
 
 pub use convolve::{Convolver, Kernel, Method};
 pub use image::{linear_to_srgb, srgb_to_linear, DepthMap, LinearImage};
