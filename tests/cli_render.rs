@@ -77,6 +77,7 @@ fn renders_the_issue_command_to_png_with_a_sidecar() {
         serde_json::from_slice(&std::fs::read(out_dir.path().join("seen.json")).unwrap()).unwrap();
     assert_eq!(json["eyes"][0]["eye"], "keratoconus");
     assert!(json["planes_d"].as_array().unwrap().len() > 10);
+    assert_eq!(json["edge_matting"], true);
     assert_eq!(files_in(out_dir.path()), ["seen.json", "seen.png"]);
 }
 

@@ -101,6 +101,10 @@ pub struct RenderArgs {
     /// Convolve every layer at full resolution (slower, no reduced-resolution layers).
     #[arg(long)]
     pub exact: bool,
+    /// Give each pixel of an occluding edge whole to its depth, instead of splitting it
+    /// between the near and the far surface by their colours (boundary matting).
+    #[arg(long)]
+    pub no_edge_matting: bool,
     /// A second eye rendered beside the first (pre-op / post-op).
     #[arg(long)]
     pub compare: Option<String>,
@@ -164,6 +168,7 @@ struct Report {
     planes_d: Vec<f64>,
     reduced_layers: usize,
     exact: bool,
+    edge_matting: bool,
     eyes: Vec<EyeReport>,
 }
 
@@ -206,6 +211,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         } else {
             RenderSettings::default().reduce_tolerance
         },
+        matte_edges: !args.no_edge_matting,
         ..RenderSettings::default()
     };
 
@@ -269,6 +275,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         planes_d,
         reduced_layers,
         exact: args.exact,
+        edge_matting: !args.no_edge_matting,
         eyes: reports,
     };
     write_outputs(args, kind, &result, &report)

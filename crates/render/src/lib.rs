@@ -66,6 +66,16 @@ pub enum RenderError {
         /// Found (width, height).
         got: (usize, usize),
     },
+    /// A render setting out of its range.
+    #[error("render setting {name} is {value}: {expected}")]
+    BadSetting {
+        /// The field of [`RenderSettings`].
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
     /// No depth planes given.
     #[error("no depth planes to render")]
     NoPlanes,

@@ -12,9 +12,9 @@
 //! 1. Edges: 4-neighbours `i`, `j` whose dioptric distances jump by at least `min_jump_d` and
 //!    by [`EDGE_RATIO`] times the step on either side of the pair (a steep but continuous
 //!    slope is not an edge: its steps are alike).
-//! 2. The two surface colours: the mean colour of the pixels within [`WINDOW_PX`] that lie on
-//!    the near side (dioptric distance above the midpoint of the jump) and on the far side,
-//!    leaving out edge pixels, which may be mixed themselves.
+//! 2. The two surface colours: the mean colour of the pixels within [`WINDOW_PX`] at the near
+//!    side's depth and at the far side's (within `1 / EDGE_RATIO` of the jump, so a third
+//!    surface counts for neither), leaving out edge pixels, which may be mixed themselves.
 //! 3. The mix: `a` is the projection of `c - c_far` onto `c_near - c_far`, clamped to
 //!    `[0, 1]`; pixels whose two colours differ by less than [`MIN_CONTRAST`] are left whole
 //!    (their mix cannot be told, nor does it matter).
@@ -24,12 +24,24 @@
 //!    with the larger share takes the remainder of the colour, the other its estimate, so no
 //!    colour is divided by a small share. A pixel that is all one surface (`a` within
 //!    [`WHOLE_EPS`] of 0 or 1) moves whole to that surface's depth: a depth map off by a pixel
-//!    from the colours is so put right.
+//!    from the colours is so put right. Parts that would fall in one layer are not split.
+//!
+//! Limits: only the pixels touching a depth edge are looked at, so a depth map off by two or
+//! more pixels from the colours is not corrected, and a jump graded over several pixels (an
+//! upsampled depth map) is not an edge; such pixels go whole to their depth, as without
+//! matting. Where a photo's edge is soft over several pixels, the pixels beside the edge that
+//! the estimates use are partly mixed too, so the estimated contrast is low and more pixels
+//! move whole (leaving out the ring next to the edge pixel measured 0.2 to 1.3 dB worse on the
+//! sharp `occluding-bar` scene, so it is not done). Pixels with negative or non-finite colours
+//! are left whole.
+
+use rayon::prelude::*;
 
 use crate::image::{DepthMap, LinearImage};
-use crate::RenderError;
+use crate::layers::{locate, Assignment, Rect};
 
-/// How much larger a jump must be than the steps beside it to count as an edge.
+/// How much larger a jump must be than the steps beside it to count as an edge; also how
+/// close (as a fraction of the jump) a neighbour's depth must be to a side's to stand for it.
 pub const EDGE_RATIO: f32 = 4.0;
 /// Half-width in pixels of the window from which the two surface colours are estimated.
 pub const WINDOW_PX: usize = 2;
@@ -38,28 +50,42 @@ pub const MIN_CONTRAST: f32 = 0.02;
 /// A share within this of 0 or 1 moves the pixel whole.
 pub const WHOLE_EPS: f32 = 1e-3;
 
-/// The near part of a split pixel.
+/// Where a part of a pixel goes: a plane and the share of the next plane's PSF.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NearPart {
+pub struct Place {
     /// Row-major pixel index.
     pub index: usize,
-    /// Dioptric distance of the near surface (1/m).
-    pub diopters: f32,
-    /// Opacity of the near surface in the pixel.
+    /// The layer (index of the far plane of the part's depth).
+    pub plane: usize,
+    /// Weight on plane `plane + 1` (0 to 1), as in [`Assignment`].
+    pub near_t: f32,
+}
+
+/// The far part of an edge pixel: opaque, in the layer of the far surface, with this colour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FarPart {
+    /// Where it goes.
+    pub place: Place,
+    /// Its colour (linear RGB).
+    pub colour: [f32; 3],
+}
+
+/// The near part of an edge pixel: in the layer of the near surface, partly opaque.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearPart {
+    /// Where it goes.
+    pub place: Place,
+    /// Opacity of the near surface in the pixel (0 to 1).
     pub alpha: f32,
     /// Its colour (linear RGB, not premultiplied).
     pub colour: [f32; 3],
 }
 
-/// An image and depth map with their edge pixels split.
-#[derive(Debug, Clone)]
-pub struct Split {
-    /// The image with each split pixel's far-part colour (others unchanged).
-    pub image: LinearImage,
-    /// The depth with each split pixel at its far surface's depth (others unchanged).
-    pub depth: DepthMap,
-    /// The near parts, in pixel order.
-    pub near: Vec<NearPart>,
+/// The split pixels of an image's occluding edges, grouped by the layer each part joins.
+#[derive(Debug, Clone, Default)]
+pub struct EdgeSplit {
+    far: Vec<Vec<FarPart>>,
+    near: Vec<Vec<NearPart>>,
 }
 
 /// Which side of an edge a pixel lies on, and the other side's depth.
@@ -74,168 +100,250 @@ enum Side {
     Both,
 }
 
-/// Finds the edges of `depth` (jumps of at least `min_jump_d` diopters) and splits their
-/// pixels; `None` when no pixel changes.
-pub fn split_edges(
-    image: &LinearImage,
-    depth: &DepthMap,
-    min_jump_d: f32,
-) -> Result<Option<Split>, RenderError> {
-    let (w, h) = (image.width(), image.height());
-    let d = depth.diopters();
-    let sides = edge_sides(w, h, d, min_jump_d);
-    let edge: Vec<bool> = sides.iter().map(|s| *s != Side::None).collect();
-    let rgb = |i: usize| [0, 1, 2].map(|c| image.channel(c)[i]);
-    let mut far_colour: Vec<(usize, [f32; 3], f32)> = Vec::new();
-    let mut near = Vec::new();
-    for (i, side) in sides.iter().enumerate() {
-        let (d_near, d_far) = match *side {
-            Side::Far(other) => (other, d[i]),
-            Side::Near(other) => (d[i], other),
-            Side::None | Side::Both => continue,
-        };
-        let Some((c_near, c_far)) = side_colours(w, h, i, d, &edge, d_near, d_far, image) else {
-            continue;
-        };
-        let c = rgb(i);
-        let diff = sub(c_near, c_far);
-        let contrast2 = dot(diff, diff);
-        if contrast2 < MIN_CONTRAST * MIN_CONTRAST {
-            continue;
-        }
-        let a = (dot(sub(c, c_far), diff) / contrast2).clamp(0.0, 1.0);
-        if a <= WHOLE_EPS {
-            if matches!(side, Side::Near(_)) {
-                far_colour.push((i, c, d_far));
-            }
-        } else if a >= 1.0 - WHOLE_EPS {
-            if matches!(side, Side::Far(_)) {
-                // The far layer keeps an opaque pixel that the near one covers entirely; its
-                // colour is what the far surface would show there.
-                far_colour.push((i, c_far, d_far));
-                near.push(NearPart {
-                    index: i,
-                    diopters: d_near,
-                    alpha: 1.0,
-                    colour: c,
-                });
-            }
-        } else {
-            // The share is narrowed where the remainder would need negative light.
-            let (a, cn, cf) = if a >= 0.5 {
-                let a = a.max(1.0 - fits(c, c_far));
-                let rest = [0, 1, 2].map(|k| ((c[k] - (1.0 - a) * c_far[k]) / a).max(0.0));
-                (a, rest, c_far)
-            } else {
-                let a = a.min(fits(c, c_near));
-                let rest = [0, 1, 2].map(|k| ((c[k] - a * c_near[k]) / (1.0 - a)).max(0.0));
-                (a, c_near, rest)
-            };
-            if a <= WHOLE_EPS {
-                continue;
-            }
-            far_colour.push((i, cf, d_far));
-            near.push(NearPart {
-                index: i,
-                diopters: d_near,
-                alpha: a,
-                colour: cn,
-            });
-        }
-    }
-    if far_colour.is_empty() && near.is_empty() {
-        return Ok(None);
-    }
-    let mut channels = image.channels().clone();
-    let mut diopters = d.to_vec();
-    for (i, c, df) in far_colour {
-        for k in 0..3 {
-            channels[k][i] = c[k];
-        }
-        diopters[i] = df;
-    }
-    Ok(Some(Split {
-        image: LinearImage::new(w, h, image.arcmin_per_px(), channels)?,
-        depth: DepthMap::from_diopters(w, h, diopters)?,
-        near,
-    }))
-}
-
-/// The side of a depth edge each pixel is on (see the module documentation, step 1).
-fn edge_sides(w: usize, h: usize, d: &[f32], min_jump_d: f32) -> Vec<Side> {
-    let mut sides = vec![Side::None; w * h];
-    let mut mark = |i: usize, s: Side| {
-        sides[i] = match (sides[i], s) {
-            (Side::None, s) => s,
+impl Side {
+    fn and(self, other: Side) -> Side {
+        match (self, other) {
+            (Side::None, s) | (s, Side::None) => s,
             (Side::Far(a), Side::Far(b)) => Side::Far(a.max(b)),
             (Side::Near(a), Side::Near(b)) => Side::Near(a.min(b)),
             _ => Side::Both,
-        };
-    };
-    // Pairs (i, j = i + step) along rows and columns; `before` is i - step, `after` j + step.
-    let pair = |i: usize, j: usize, before: Option<usize>, after: Option<usize>| -> bool {
-        let jump = (d[j] - d[i]).abs();
-        if jump < min_jump_d {
-            return false;
         }
-        let beside = |a: usize, b: usize| (d[a] - d[b]).abs() * EDGE_RATIO < jump;
-        before.is_none_or(|b| beside(b, i)) && after.is_none_or(|a| beside(j, a))
-    };
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let mut consider = |j: usize, before: Option<usize>, after: Option<usize>| {
-                if pair(i, j, before, after) {
-                    let (far, near) = if d[i] < d[j] { (i, j) } else { (j, i) };
-                    mark(far, Side::Far(d[near]));
-                    mark(near, Side::Near(d[far]));
-                }
-            };
-            if x + 1 < w {
-                consider(
-                    i + 1,
-                    x.checked_sub(1).map(|_| i - 1),
-                    (x + 2 < w).then(|| i + 2),
-                );
+    }
+}
+
+/// The outcome for one edge pixel.
+type PixelSplit = (Option<FarPart>, Option<NearPart>);
+
+impl EdgeSplit {
+    /// Finds the edges of `depth` (jumps of at least `min_jump_d` diopters) and splits their
+    /// pixels between the layers of `planes` (dioptric distances, sorted ascending, not
+    /// empty). Parts that would fall in one layer are not split: shares of one layer add,
+    /// they do not occlude each other.
+    pub fn new(image: &LinearImage, depth: &DepthMap, planes: &[f64], min_jump_d: f32) -> Self {
+        let (w, h) = (image.width(), image.height());
+        let d = depth.diopters();
+        let sides = edge_sides(w, h, d, min_jump_d);
+        let mut split = EdgeSplit {
+            far: vec![Vec::new(); planes.len()],
+            near: vec![Vec::new(); planes.len()],
+        };
+        if sides.is_empty() {
+            return split;
+        }
+        let mut edge = vec![false; w * h];
+        for &(i, _) in &sides {
+            edge[i] = true;
+        }
+        let ctx = Window {
+            w,
+            h,
+            d,
+            edge: &edge,
+            image,
+        };
+        let parts: Vec<PixelSplit> = sides
+            .par_iter()
+            .filter_map(|&(i, side)| split_pixel(&ctx, i, side, planes))
+            .collect();
+        for (far, near) in parts {
+            if let Some(f) = far {
+                split.far[f.place.plane].push(f);
             }
-            if y + 1 < h {
-                consider(
-                    i + w,
-                    y.checked_sub(1).map(|_| i - w),
-                    (y + 2 < h).then(|| i + 2 * w),
-                );
+            if let Some(n) = near {
+                split.near[n.place.plane].push(n);
+            }
+        }
+        split
+    }
+
+    /// Whether no pixel is split or moved.
+    pub fn is_empty(&self) -> bool {
+        self.far.iter().all(Vec::is_empty) && self.near.iter().all(Vec::is_empty)
+    }
+
+    /// The far parts that go to layer `k`.
+    pub fn far(&self, k: usize) -> &[FarPart] {
+        self.far.get(k).map_or(&[], Vec::as_slice)
+    }
+
+    /// The near parts that go to layer `k`.
+    pub fn near(&self, k: usize) -> &[NearPart] {
+        self.near.get(k).map_or(&[], Vec::as_slice)
+    }
+
+    /// Puts each far part's pixel in its layer.
+    pub fn patch(&self, assign: &mut Assignment) {
+        for f in self.far.iter().flatten() {
+            assign.plane[f.place.index] = f.place.plane as u32;
+            assign.near_alpha[f.place.index] = f.place.near_t;
+        }
+    }
+
+    /// Grows each layer's bounding box (`None`: empty) over its near parts in a `width`-wide
+    /// image, and marks the layers whose near parts use the next plane's PSF.
+    pub fn grow(&self, boxes: &mut [Option<Rect>], uses_next: &mut [bool], width: usize) {
+        for (k, parts) in self.near.iter().enumerate() {
+            for p in parts {
+                let (x, y) = (p.place.index % width, p.place.index / width);
+                let b = boxes[k].get_or_insert(Rect {
+                    x0: x,
+                    x1: x + 1,
+                    y0: y,
+                    y1: y + 1,
+                });
+                (b.x0, b.x1) = (b.x0.min(x), b.x1.max(x + 1));
+                (b.y0, b.y1) = (b.y0.min(y), b.y1.max(y + 1));
+                uses_next[k] |= p.place.near_t > 0.0;
             }
         }
     }
-    sides
 }
 
-/// Mean colours of the non-edge pixels near `i` on the near and the far side of the jump
-/// between `d_near` and `d_far`; `None` when a side has none.
-#[allow(clippy::too_many_arguments)]
-fn side_colours(
+/// What the colour estimates read.
+struct Window<'a> {
     w: usize,
     h: usize,
-    i: usize,
-    d: &[f32],
-    edge: &[bool],
-    d_near: f32,
-    d_far: f32,
-    image: &LinearImage,
-) -> Option<([f32; 3], [f32; 3])> {
-    let mid = 0.5 * (d_near + d_far);
-    let (x, y) = (i % w, i / w);
+    d: &'a [f32],
+    edge: &'a [bool],
+    image: &'a LinearImage,
+}
+
+/// The split of edge pixel `i` (module documentation, steps 2 to 4); `None` leaves it whole.
+fn split_pixel(ctx: &Window, i: usize, side: Side, planes: &[f64]) -> Option<PixelSplit> {
+    let d = ctx.d;
+    let (d_near, d_far) = match side {
+        Side::Far(other) => (other, d[i]),
+        Side::Near(other) => (d[i], other),
+        Side::None | Side::Both => return None,
+    };
+    let place = |depth: f32| {
+        let (plane, near_t) = locate(planes, depth as f64);
+        Place {
+            index: i,
+            plane,
+            near_t,
+        }
+    };
+    let (near_place, far_place) = (place(d_near), place(d_far));
+    if near_place.plane == far_place.plane {
+        return None;
+    }
+    let c = [0, 1, 2].map(|k| ctx.image.channel(k)[i]);
+    if c.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        return None;
+    }
+    let (c_near, c_far) = side_colours(ctx, i, d_near, d_far)?;
+    let diff = sub(c_near, c_far);
+    let contrast2 = dot(diff, diff);
+    if contrast2.is_nan() || contrast2 < MIN_CONTRAST * MIN_CONTRAST {
+        return None;
+    }
+    let a = (dot(sub(c, c_far), diff) / contrast2).clamp(0.0, 1.0);
+    // The share is narrowed where the remainder would need negative light; the side with the
+    // larger share takes the remainder, so no colour is divided by a small share.
+    let (a, cn, cf) = if a >= 0.5 {
+        let a = a.max(1.0 - fits(c, c_far));
+        let rest = [0, 1, 2].map(|k| ((c[k] - (1.0 - a) * c_far[k]) / a).max(0.0));
+        (a, rest, c_far)
+    } else {
+        let a = a.min(fits(c, c_near));
+        let rest = [0, 1, 2].map(|k| ((c[k] - a * c_near[k]) / (1.0 - a)).max(0.0));
+        (a, c_near, rest)
+    };
+    let on_far_side = matches!(side, Side::Far(_));
+    let far = |colour| FarPart {
+        place: far_place,
+        colour,
+    };
+    let near = |alpha, colour| NearPart {
+        place: near_place,
+        alpha,
+        colour,
+    };
+    Some(if a <= WHOLE_EPS {
+        // All far surface: a near-side pixel moves whole to the far depth.
+        if on_far_side {
+            return None;
+        }
+        (Some(far(c)), None)
+    } else if a >= 1.0 - WHOLE_EPS {
+        // All near surface: a far-side pixel moves whole to the near layer, over an opaque
+        // far pixel of the colour the far surface would show there.
+        if !on_far_side {
+            return None;
+        }
+        (Some(far(c_far)), Some(near(1.0, c)))
+    } else {
+        (Some(far(cf)), Some(near(a, cn)))
+    })
+}
+
+/// The edge pixels of `d` (module documentation, step 1) with their side, in pixel order.
+fn edge_sides(w: usize, h: usize, d: &[f32], min_jump_d: f32) -> Vec<(usize, Side)> {
+    // The pair (i, j) is an edge if it jumps by `min_jump_d` and by EDGE_RATIO times the
+    // steps (b, i) and (j, a) beside it, where those exist.
+    let is_edge = |i: usize, j: usize, before: Option<usize>, after: Option<usize>| -> bool {
+        let jump = (d[j] - d[i]).abs();
+        let beside = |a: usize, b: usize| (d[a] - d[b]).abs() * EDGE_RATIO < jump;
+        jump >= min_jump_d
+            && before.is_none_or(|b| beside(b, i))
+            && after.is_none_or(|a| beside(j, a))
+    };
+    (0..h)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..w).filter_map(move |x| {
+                let i = y * w + x;
+                // The four neighbours: (j, the pixel before i, the pixel after j) on each axis.
+                let step = |j: Option<usize>, b: Option<usize>, a: Option<usize>| {
+                    j.filter(|&j| is_edge(i, j, b, a)).map_or(Side::None, |j| {
+                        if d[i] < d[j] {
+                            Side::Far(d[j])
+                        } else {
+                            Side::Near(d[j])
+                        }
+                    })
+                };
+                let (l, r) = (x.checked_sub(1).map(|_| i - 1), (x + 1 < w).then(|| i + 1));
+                let (u, dn) = (y.checked_sub(1).map(|_| i - w), (y + 1 < h).then(|| i + w));
+                let (ll, rr) = (x.checked_sub(2).map(|_| i - 2), (x + 2 < w).then(|| i + 2));
+                let (uu, dd) = (
+                    y.checked_sub(2).map(|_| i - 2 * w),
+                    (y + 2 < h).then(|| i + 2 * w),
+                );
+                let side = step(r, l, rr)
+                    .and(step(l, r, ll))
+                    .and(step(dn, u, dd))
+                    .and(step(u, dn, uu));
+                (side != Side::None).then_some((i, side))
+            })
+        })
+        .collect()
+}
+
+/// Mean colours of the non-edge pixels near `i` whose depth is that of the near side and of
+/// the far side of the jump from `d_far` to `d_near` (within `1 / EDGE_RATIO` of the jump; a
+/// third surface counts for neither); `None` when a side has none.
+fn side_colours(ctx: &Window, i: usize, d_near: f32, d_far: f32) -> Option<([f32; 3], [f32; 3])> {
+    let tol = (d_near - d_far) / EDGE_RATIO;
+    let (x, y) = (i % ctx.w, i / ctx.w);
     let (mut sums, mut counts) = ([[0.0f32; 3]; 2], [0usize; 2]);
-    for yy in y.saturating_sub(WINDOW_PX)..(y + WINDOW_PX + 1).min(h) {
-        for xx in x.saturating_sub(WINDOW_PX)..(x + WINDOW_PX + 1).min(w) {
-            let q = yy * w + xx;
-            if edge[q] {
+    for yy in y.saturating_sub(WINDOW_PX)..(y + WINDOW_PX + 1).min(ctx.h) {
+        for xx in x.saturating_sub(WINDOW_PX)..(x + WINDOW_PX + 1).min(ctx.w) {
+            let q = yy * ctx.w + xx;
+            if ctx.edge[q] {
                 continue;
             }
-            let s = usize::from(d[q] < mid);
+            let s = if (ctx.d[q] - d_near).abs() <= tol {
+                0
+            } else if (ctx.d[q] - d_far).abs() <= tol {
+                1
+            } else {
+                continue;
+            };
             counts[s] += 1;
             for (k, v) in sums[s].iter_mut().enumerate() {
-                *v += image.channel(k)[q];
+                *v += ctx.image.channel(k)[q];
             }
         }
     }
@@ -268,9 +376,10 @@ mod tests {
 
     const NEAR: [f32; 3] = [0.05, 0.1, 0.2];
     const FAR: [f32; 3] = [0.6, 0.5, 0.4];
+    const PLANES: [f64; 2] = [0.5, 2.0];
 
     /// A `w x 5` image: columns `< edge` far (0.5 D), `>= edge` near (2 D); column `mixed`
-    /// (if any) mixes `a` of the near colour into the far one and keeps the depth `mixed_d`.
+    /// (if any) mixes `a` of the near colour into the far one and has the depth `mixed_d`.
     fn edge_image(
         w: usize,
         edge: usize,
@@ -279,21 +388,18 @@ mod tests {
         let h = 5;
         let mut ch: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; w * h]);
         let mut d = vec![0.0f32; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                let (c, di) = match mixed {
-                    Some((m, a, md)) if m == x => {
-                        ([0, 1, 2].map(|k| a * NEAR[k] + (1.0 - a) * FAR[k]), md)
-                    }
-                    _ if x >= edge => (NEAR, 2.0),
-                    _ => (FAR, 0.5),
-                };
-                for k in 0..3 {
-                    ch[k][i] = c[k];
+        for i in 0..w * h {
+            let (c, di) = match mixed {
+                Some((m, a, md)) if m == i % w => {
+                    ([0, 1, 2].map(|k| a * NEAR[k] + (1.0 - a) * FAR[k]), md)
                 }
-                d[i] = di;
+                _ if i % w >= edge => (NEAR, 2.0),
+                _ => (FAR, 0.5),
+            };
+            for k in 0..3 {
+                ch[k][i] = c[k];
             }
+            d[i] = di;
         }
         (
             LinearImage::new(w, h, 1.0, ch).unwrap(),
@@ -301,35 +407,45 @@ mod tests {
         )
     }
 
+    fn image(w: usize, h: usize, f: impl Fn(usize, usize) -> f32) -> LinearImage {
+        let ch = std::array::from_fn(|k| (0..w * h).map(|i| f(i, k)).collect());
+        LinearImage::new(w, h, 1.0, ch).unwrap()
+    }
+
     #[test]
     fn a_mixed_edge_pixel_is_split_into_its_two_surfaces_conserving_its_colour() {
         for (a, depth_of_mixed) in [(0.3, 0.5), (0.7, 0.5), (0.3, 2.0), (0.8, 2.0)] {
             let (img, depth) = edge_image(12, 6, Some((6, a, depth_of_mixed)));
-            let s = split_edges(&img, &depth, 0.1).unwrap().expect("a split");
-            let parts: Vec<&NearPart> = s.near.iter().filter(|p| p.index % 12 == 6).collect();
-            assert_eq!(parts.len(), 5, "one near part per row");
-            for p in parts {
-                assert!((p.alpha - a).abs() < 1e-5, "alpha {} for {a}", p.alpha);
-                assert_eq!(p.diopters, 2.0);
-                assert_eq!(
-                    s.depth.diopters()[p.index],
-                    0.5,
-                    "far part at the far depth"
-                );
+            let s = EdgeSplit::new(&img, &depth, &PLANES, 0.1);
+            assert_eq!(s.near(1).len(), 5, "one near part per row");
+            assert_eq!(s.far(0).len(), 5, "one far part per row");
+            for (n, f) in s.near(1).iter().zip(s.far(0)) {
+                assert_eq!(n.place.index, f.place.index);
+                assert_eq!(n.place.index % 12, 6);
+                assert!((n.alpha - a).abs() < 1e-5, "alpha {} for {a}", n.alpha);
                 for k in 0..3 {
-                    let far = s.image.channel(k)[p.index];
-                    let mixed = img.channel(k)[p.index];
-                    assert!((p.alpha * p.colour[k] + (1.0 - p.alpha) * far - mixed).abs() < 1e-6);
-                    assert!((p.colour[k] - NEAR[k]).abs() < 1e-5 && (far - FAR[k]).abs() < 1e-5);
+                    let mixed = img.channel(k)[n.place.index];
+                    assert!(
+                        (n.alpha * n.colour[k] + (1.0 - n.alpha) * f.colour[k] - mixed).abs()
+                            < 1e-6
+                    );
+                    assert!((n.colour[k] - NEAR[k]).abs() < 1e-5);
+                    assert!((f.colour[k] - FAR[k]).abs() < 1e-5);
                 }
             }
+            let mut assign = Assignment::new(&depth, &PLANES);
+            s.patch(&mut assign);
+            assert!(
+                (0..5).all(|y| assign.plane[y * 12 + 6] == 0),
+                "far part in layer 0"
+            );
         }
     }
 
     #[test]
     fn a_sharp_edge_is_left_as_it_is() {
         let (img, depth) = edge_image(12, 6, None);
-        assert!(split_edges(&img, &depth, 0.1).unwrap().is_none());
+        assert!(EdgeSplit::new(&img, &depth, &PLANES, 0.1).is_empty());
     }
 
     #[test]
@@ -337,14 +453,12 @@ mod tests {
         // Depth rising 0.3 D per column, colour changing along it: every step is alike.
         let (w, h) = (16, 3);
         let d: Vec<f32> = (0..w * h).map(|i| 0.3 * (i % w) as f32).collect();
-        let ch = std::array::from_fn(|k| {
-            (0..w * h)
-                .map(|i| ((i % w) as f32 / w as f32) * (k as f32 + 1.0) / 3.0)
-                .collect()
+        let img = image(w, h, |i, k| {
+            (i % w) as f32 / w as f32 * (k as f32 + 1.0) / 3.0
         });
-        let img = LinearImage::new(w, h, 1.0, ch).unwrap();
         let depth = DepthMap::from_diopters(w, h, d).unwrap();
-        assert!(split_edges(&img, &depth, 0.1).unwrap().is_none());
+        let planes: Vec<f64> = (0..16).map(|k| 0.3 * k as f64).collect();
+        assert!(EdgeSplit::new(&img, &depth, &planes, 0.1).is_empty());
     }
 
     #[test]
@@ -353,26 +467,70 @@ mod tests {
         let d: Vec<f32> = (0..w * h)
             .map(|i| if i % w < 5 { 0.5 } else { 2.0 })
             .collect();
-        let ch = std::array::from_fn(|_| {
-            (0..w * h)
-                .map(|i| if i % w < 5 { 0.5 } else { 0.505 })
-                .collect()
-        });
-        let img = LinearImage::new(w, h, 1.0, ch).unwrap();
+        let img = image(w, h, |i, _| if i % w < 5 { 0.5 } else { 0.505 });
         let depth = DepthMap::from_diopters(w, h, d).unwrap();
-        assert!(split_edges(&img, &depth, 0.1).unwrap().is_none());
+        assert!(EdgeSplit::new(&img, &depth, &PLANES, 0.1).is_empty());
     }
 
     #[test]
     fn a_pixel_of_the_near_colour_at_the_far_depth_moves_to_the_near_surface() {
         // The depth map is one pixel off from the colours: column 6 is near-coloured.
         let (img, depth) = edge_image(12, 7, Some((6, 1.0, 0.5)));
-        let s = split_edges(&img, &depth, 0.1).unwrap().expect("a split");
+        let s = EdgeSplit::new(&img, &depth, &PLANES, 0.1);
         let p = s
-            .near
+            .near(1)
             .iter()
-            .find(|p| p.index == 6)
+            .find(|p| p.place.index == 6)
             .expect("row 0, column 6");
-        assert_eq!((p.alpha, p.diopters), (1.0, 2.0));
+        assert_eq!(p.alpha, 1.0);
+    }
+
+    #[test]
+    fn parts_that_would_share_a_layer_are_not_split() {
+        // Regression: with planes wider apart than the jump, the near part landed in the far
+        // part's layer and replaced it there, losing the far share of the pixel's colour.
+        let (img, depth) = edge_image(12, 6, Some((6, 0.3, 0.5)));
+        assert!(EdgeSplit::new(&img, &depth, &[0.0, 3.0], 0.1).is_empty());
+    }
+
+    #[test]
+    fn a_third_surface_in_the_window_counts_for_neither_side() {
+        // Row 0 is a floor at 1.2 D of another colour, beside the bar edge of rows 1 to 4:
+        // the estimates come from the bar and the wall only, so the split stays exact.
+        let (w, h) = (12, 5);
+        let (img0, depth0) = edge_image(w, 6, Some((6, 0.4, 0.5)));
+        let floor = [0.9f32, 0.9, 0.1];
+        let img = image(
+            w,
+            h,
+            |i, k| if i < w { floor[k] } else { img0.channel(k)[i] },
+        );
+        let d: Vec<f32> = (0..w * h)
+            .map(|i| if i < w { 1.2 } else { depth0.diopters()[i] })
+            .collect();
+        let depth = DepthMap::from_diopters(w, h, d).unwrap();
+        let s = EdgeSplit::new(&img, &depth, &[0.5, 1.2, 2.0], 0.1);
+        let p = s
+            .near(2)
+            .iter()
+            .find(|p| p.place.index == 2 * w + 6)
+            .expect("row 2, column 6");
+        assert!((p.alpha - 0.4).abs() < 1e-5, "{}", p.alpha);
+    }
+
+    #[test]
+    fn non_finite_and_negative_colours_are_left_whole() {
+        let (img, depth) = edge_image(12, 6, Some((6, 0.3, 0.5)));
+        let mut ch = img.channels().clone();
+        ch[0][6] = f32::NAN;
+        ch[1][12 + 6] = -0.1;
+        ch[2][2 * 12 + 4] = f32::INFINITY;
+        let img = LinearImage::new(12, 5, 1.0, ch).unwrap();
+        let s = EdgeSplit::new(&img, &depth, &PLANES, 0.1);
+        for p in s.near(1) {
+            assert!(p.colour.iter().all(|v| v.is_finite() && *v >= 0.0));
+            assert!(p.alpha.is_finite());
+            assert!(![6, 18].contains(&p.place.index));
+        }
     }
 }

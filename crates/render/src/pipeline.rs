@@ -36,8 +36,8 @@ use crate::convolve::{Convolver, Kernel, Method};
 use crate::fill::{dilate, fill_nearest, pull_push};
 use crate::image::{DepthMap, LinearImage};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor, upsample};
-use crate::layers::{locate, Assignment, Rect, Role};
-use crate::matte::split_edges;
+use crate::layers::{Assignment, Rect, Role};
+use crate::matte::EdgeSplit;
 use crate::resample::LayerFields;
 use crate::RenderError;
 
@@ -164,16 +164,8 @@ struct Context<'a> {
     crop: bool,
     uses_next: Vec<bool>,
     depth: &'a [f32],
-    /// Near parts of split edge pixels, by the layer they join.
-    partials: Vec<Vec<Partial>>,
-}
-
-/// The near part of a split edge pixel in its layer (see [`crate::matte`]).
-struct Partial {
-    index: usize,
-    alpha: f32,
-    colour: [f32; 3],
-    near_t: f32,
+    /// The split pixels of occluding edges.
+    edges: EdgeSplit,
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
@@ -205,36 +197,22 @@ pub fn render(
             });
         }
     }
-    let diopters: Vec<f64> = planes.iter().map(|p| p.diopters).collect();
-    let split = if settings.matte_edges && planes.len() > 1 {
-        split_edges(image, depth, settings.edge_jump_d as f32)?
-    } else {
-        None
-    };
-    let (image, depth, near_parts) = match &split {
-        Some(s) => (&s.image, &s.depth, s.near.as_slice()),
-        None => (image, depth, &[][..]),
-    };
-    let assign = Assignment::new(depth, &diopters);
-    let mut boxes = assign.bounding_boxes(w);
-    let mut partials: Vec<Vec<Partial>> = (0..planes.len()).map(|_| Vec::new()).collect();
-    for part in near_parts {
-        let (k, near_t) = locate(&diopters, part.diopters as f64);
-        let (x, y) = (part.index % w, part.index / w);
-        let b = boxes[k].get_or_insert(Rect {
-            x0: x,
-            x1: x + 1,
-            y0: y,
-            y1: y + 1,
-        });
-        (b.x0, b.x1, b.y0, b.y1) = (b.x0.min(x), b.x1.max(x + 1), b.y0.min(y), b.y1.max(y + 1));
-        partials[k].push(Partial {
-            index: part.index,
-            alpha: part.alpha,
-            colour: part.colour,
-            near_t,
+    if settings.edge_jump_d.is_nan() || settings.edge_jump_d < 0.0 {
+        return Err(RenderError::BadSetting {
+            name: "edge_jump_d",
+            value: settings.edge_jump_d,
+            expected: "not negative (diopters)",
         });
     }
+    let diopters: Vec<f64> = planes.iter().map(|p| p.diopters).collect();
+    let edges = if settings.matte_edges && planes.len() > 1 {
+        EdgeSplit::new(image, depth, &diopters, settings.edge_jump_d as f32)
+    } else {
+        EdgeSplit::default()
+    };
+    let mut assign = Assignment::new(depth, &diopters);
+    edges.patch(&mut assign);
+    let mut boxes = assign.bounding_boxes(w);
     let ap = image.arcmin_per_px();
     let kernels: Vec<[Kernel; 3]> = planes
         .par_iter()
@@ -256,15 +234,13 @@ pub fn render(
         .collect();
     // Layer k holds the pixels whose far plane is k; those between planes k and k+1 are
     // blurred partly with plane k+1's PSF too.
-    let mut uses_next: Vec<bool> = partials
-        .iter()
-        .map(|ps| ps.iter().any(|p| p.near_t > 0.0))
-        .collect();
+    let mut uses_next = vec![false; planes.len()];
     for (&p, &t) in assign.plane.iter().zip(&assign.near_alpha) {
         if t > 0.0 {
             uses_next[p as usize] = true;
         }
     }
+    edges.grow(&mut boxes, &mut uses_next, w);
     let radius: Vec<usize> = (0..planes.len())
         .map(|k| {
             let r = kernels[k][0].radius();
@@ -325,7 +301,7 @@ pub fn render(
         crop: settings.crop,
         uses_next,
         depth: depth.diopters(),
-        partials,
+        edges,
     };
 
     let todo: Vec<usize> = (0..planes.len())
@@ -397,11 +373,21 @@ impl Context<'_> {
                 }
             }
         }
-        for p in &self.partials[k] {
-            let (x, y) = (p.index % w, p.index / w);
-            if (region.x0..region.x1).contains(&x) && (region.y0..region.y1).contains(&y) {
-                let j = (y - region.y0) * rw + x - region.x0;
-                (alpha[j], near_t[j], known[j]) = (p.alpha, p.near_t, 1.0);
+        let inside = |i: usize| {
+            let (x, y) = (i % w, i / w);
+            ((region.x0..region.x1).contains(&x) && (region.y0..region.y1).contains(&y))
+                .then(|| (y - region.y0) * rw + x - region.x0)
+        };
+        for p in self.edges.far(k) {
+            if let Some(j) = inside(p.place.index) {
+                for (col, v) in colour.iter_mut().zip(p.colour) {
+                    col[j] = v;
+                }
+            }
+        }
+        for p in self.edges.near(k) {
+            if let Some(j) = inside(p.place.index) {
+                (alpha[j], near_t[j], known[j]) = (p.alpha, p.place.near_t, 1.0);
                 for (col, v) in colour.iter_mut().zip(p.colour) {
                     col[j] = v;
                 }

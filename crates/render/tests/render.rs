@@ -165,6 +165,43 @@ fn progress_is_reported_once_per_non_empty_layer() {
     }
 }
 
+/// Regression: with planes wider apart than an edge's jump, a split edge pixel's near part
+/// fell in its far part's layer and replaced it, so the pixel lost its far share. Edge pixels
+/// of a textured bar, split or not, must add back up to the image with identity PSFs.
+#[test]
+fn split_edge_pixels_conserve_colour_whatever_the_plane_spacing() {
+    let (w, h) = (48, 32);
+    let img = textured(w, h, 11);
+    for (bar_d, spacing) in [(0.6f32, 0.3), (2.0, 0.1), (2.0, 0.3)] {
+        let depth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                if (20..30).contains(&(i % w)) {
+                    bar_d
+                } else {
+                    0.5
+                }
+            })
+            .collect();
+        let depth = DepthMap::from_diopters(w, h, depth).unwrap();
+        let planes: Vec<DepthPlane> = plan_planes(&depth, spacing)
+            .into_iter()
+            .map(|d| DepthPlane {
+                diopters: d,
+                psf: PlanePsf::Mono(optics::Psf::delta(1, ARCMIN).unwrap()),
+            })
+            .collect();
+        let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+        for c in 0..3 {
+            for (a, b) in out.image.channel(c).iter().zip(img.channel(c)) {
+                assert!(
+                    (a - b).abs() < 1e-5,
+                    "bar {bar_d} D, spacing {spacing}: {a} {b}"
+                );
+            }
+        }
+    }
+}
+
 /// A bar at 3 D in front of a wall at 0.5 D.
 fn bar_scene(w: usize, h: usize, bar: [f32; 3], wall: [f32; 3]) -> (LinearImage, DepthMap) {
     let (x0, x1) = (w / 2 - 10, w / 2 + 10);
