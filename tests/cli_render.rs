@@ -266,3 +266,32 @@ fn quiet_renders_write_nothing_to_stderr() {
     assert!(loud.contains("filled 6 depth holes"), "{loud}");
     assert_eq!(run(true), "");
 }
+
+/// Regression: a wave PSF's diffraction tail beyond its window falls only as 1 / angle, so
+/// the window-loss check doubled the windows of planes near focus until the method flipped
+/// to geometric rays (no diffraction where it matters most), at several times the cost.
+#[test]
+fn near_focus_planes_keep_the_wave_method() {
+    let (photo, depth) = scene();
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("seen.png");
+    vsi()
+        .args(["render", "ideal", "--image"])
+        .arg(&photo)
+        .arg("--depth")
+        .arg(&depth)
+        .args([
+            "--depth-unit",
+            "mm",
+            "--arcmin-per-px",
+            "1",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.path().join("seen.json")).unwrap()).unwrap();
+    assert_eq!(json["eyes"][0]["method"], "wave");
+}

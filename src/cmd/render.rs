@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use optics::psf::options::{Grid, Method, PsfOptions, MAX_SIZE};
+use optics::psf::options::{Grid, Method, MethodUsed, PsfOptions, MAX_SIZE};
 use optics::psf::stack::PsfEngine;
 use optics::refraction::{PowerVector, RefractionMethod};
 use optics::Eye;
@@ -25,6 +25,9 @@ use crate::exit::Failure;
 const PROGRESS_AFTER_S: f64 = 1.0;
 /// Light a PSF window may lose at its border before the window is enlarged.
 const PSF_WINDOW_LOSS: f64 = 1e-3;
+/// Factor on the Airy tail that a wave PSF may lose beyond its window on top of
+/// [`PSF_WINDOW_LOSS`] (the asymptote is approached from below and above by the rings).
+const DIFFRACTION_TAIL_MARGIN: f64 = 1.5;
 /// Arcmin per milliradian.
 const ARCMIN_PER_MRAD: f64 = 180.0 * 60.0 / (std::f64::consts::PI * 1e3);
 /// Columns between the two images of a comparison.
@@ -370,6 +373,18 @@ fn accommodation_of(args: &RenderArgs, eye: &Eye) -> Result<(f64, String)> {
     Ok((0.0, "relaxed (default)".into()))
 }
 
+/// Energy a wave PSF of a pupil `pupil_mm` wide at `lambda_nm` has outside a window of
+/// `size` pixels of `arcmin` by diffraction alone, with a margin: the Airy pattern's
+/// `1 - EE(theta) ~ 2 lambda / (pi^2 D theta)` at the window's half-width (the pupil edge
+/// diffracts the same way when defocused). Doubling the window for this tail would never
+/// end: it falls only as `1 / theta`.
+fn diffraction_tail(lambda_nm: f64, pupil_mm: f64, size: usize, arcmin: f64) -> f64 {
+    let theta_rad = 0.5 * size as f64 * arcmin / ARCMIN_PER_MRAD * 1e-3;
+    let lambda_mm = lambda_nm * 1e-6;
+    DIFFRACTION_TAIL_MARGIN * 2.0 * lambda_mm
+        / (std::f64::consts::PI.powi(2) * pupil_mm * theta_rad)
+}
+
 /// PSF window side (odd) for a vergence, from the geometric blur and the aberrations' spread.
 fn window_size(pupil_mm: f64, vergence_d: f64, slope_mrad: f64, arcmin: f64) -> usize {
     let spread_mrad = 0.5 * pupil_mm * vergence_d.abs() + slope_mrad;
@@ -410,7 +425,9 @@ fn psf_planes(
         })
         .collect();
     let mut result: Vec<Option<PlanePsf>> = vec![None; planes_d.len()];
-    let mut method = String::new();
+    let mut methods: Vec<MethodUsed> = Vec::new();
+    // Geometric engines on every grid share one set of traced rays.
+    let mut traced: Option<PsfEngine> = None;
     // Planes sharing a window size share an engine; a window that loses light is doubled.
     loop {
         let mut todo: Vec<usize> = (0..planes_d.len())
@@ -428,12 +445,31 @@ fn psf_planes(
             let size = sizes[group[0]];
             let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
             let grid = Grid::new(size, arcmin)?;
-            let engine = if args.rgb {
-                PsfEngine::rgb(eye, &opts, grid, &depths)?
-            } else {
-                PsfEngine::new(eye, &opts, grid, &depths)?
+            let used = PsfEngine::method_for(eye, &opts, grid, &depths, args.rgb)?;
+            let engine = match traced.as_ref().and_then(|e| e.on_grid(grid)) {
+                Some(shared) if used == MethodUsed::Geometric => shared,
+                _ => {
+                    let opts = PsfOptions {
+                        method: match used {
+                            MethodUsed::Wave => Method::Wave,
+                            MethodUsed::Geometric => Method::Geometric,
+                        },
+                        ..opts.clone()
+                    };
+                    let e = if args.rgb {
+                        PsfEngine::rgb(eye, &opts, grid, &depths)?
+                    } else {
+                        PsfEngine::new(eye, &opts, grid, &depths)?
+                    };
+                    if used == MethodUsed::Geometric {
+                        traced = e.on_grid(grid);
+                    }
+                    e
+                }
             };
-            method = engine.method().to_string();
+            if !methods.contains(&used) {
+                methods.push(used);
+            }
             let computed: Vec<Vec<optics::psf::stack::ComputedPsf>> = group
                 .par_iter()
                 .map(|&i| {
@@ -447,7 +483,18 @@ fn psf_planes(
                     .iter()
                     .map(|p| p.psf.energy_outside_window())
                     .fold(0.0, f64::max);
-                if lost > PSF_WINDOW_LOSS && size < MAX_SIZE {
+                let tail = match used {
+                    MethodUsed::Wave => diffraction_tail(
+                        engine
+                            .wavelength_nm(0)
+                            .max(engine.wavelength_nm(engine.channels() - 1)),
+                        pupil_mm,
+                        size,
+                        arcmin,
+                    ),
+                    MethodUsed::Geometric => 0.0,
+                };
+                if lost > PSF_WINDOW_LOSS + tail && size < MAX_SIZE {
                     sizes[i] = (2 * size + 1).min(MAX_SIZE);
                     continue;
                 }
@@ -470,6 +517,10 @@ fn psf_planes(
             psf: psf.expect("every plane computed"),
         })
         .collect();
+    let method = match methods.as_slice() {
+        [one] => one.to_string(),
+        _ => "wave near focus, geometric beyond".to_string(),
+    };
     Ok((planes, method))
 }
 

@@ -14,6 +14,8 @@
 //! Depth order: [`depth_planes`] returns dioptric distances from the farthest (smallest `D`)
 //! to the nearest, the order in which layers are composited.
 
+use std::sync::Arc;
+
 use rustfft::FftPlanner;
 
 use crate::eye::Eye;
@@ -116,7 +118,7 @@ pub struct PsfEngine {
     grid: Grid,
     method: MethodUsed,
     channels: Vec<Channel>,
-    rays: Option<RaySet>,
+    rays: Option<Arc<RaySet>>,
 }
 
 impl PsfEngine {
@@ -178,14 +180,7 @@ impl PsfEngine {
         let method = match opts.method {
             Method::Wave => MethodUsed::Wave,
             Method::Geometric => MethodUsed::Geometric,
-            Method::Auto => {
-                let worst = resolved.iter().map(|r| needed(r).0).max().unwrap_or(0);
-                if worst <= AUTO_MAX_FFT {
-                    MethodUsed::Wave
-                } else {
-                    MethodUsed::Geometric
-                }
-            }
+            Method::Auto => auto_rule(resolved.iter().map(|r| needed(r).0).max().unwrap_or(0)),
         };
         let mut planner = FftPlanner::new();
         let mut channels = Vec::with_capacity(resolved.len());
@@ -209,13 +204,69 @@ impl PsfEngine {
         }
         let rays = (method == MethodUsed::Geometric).then(|| {
             let r = &channels[0].resolved;
-            RaySet::new(&r.wavefront, r.rays, r.stiles_crawford)
+            Arc::new(RaySet::new(&r.wavefront, r.rays, r.stiles_crawford))
         });
         Ok(PsfEngine {
             grid,
             method,
             channels,
             rays,
+        })
+    }
+
+    /// The method [`PsfEngine::new`] (`rgb`: [`PsfEngine::rgb`]) would use for these
+    /// arguments, without building the engine: cheap, so that a caller computing several
+    /// grids can choose per grid.
+    pub fn method_for(
+        eye: &Eye,
+        opts: &PsfOptions,
+        grid: Grid,
+        depths_d: &[f64],
+        rgb: bool,
+    ) -> Result<MethodUsed, ComputeError> {
+        match opts.method {
+            Method::Wave => return Ok(MethodUsed::Wave),
+            Method::Geometric => return Ok(MethodUsed::Geometric),
+            Method::Auto => {}
+        }
+        let wavelengths: Vec<Option<f64>> = if rgb {
+            RGB_WAVELENGTHS_NM.map(Some).to_vec()
+        } else {
+            vec![opts.wavelength_nm]
+        };
+        let mut worst = 0;
+        for l in wavelengths {
+            let r = PsfOptions {
+                wavelength_nm: l,
+                ..opts.clone()
+            }
+            .resolve(eye)?;
+            let v: Vec<f64> = depths_d.iter().map(|&d| r.vergence(d)).collect();
+            let slope = max_slope_mrad(&r.wavefront, &v);
+            let pupil_mm = r.wavefront.pupil_diameter_mm();
+            worst = worst.max(Layout::new(&grid, pupil_mm, r.wavelength_nm, slope).n);
+        }
+        Ok(auto_rule(worst))
+    }
+
+    /// This geometric engine on another output grid, sharing its traced rays (tracing them
+    /// is most of the cost of building one); `None` for a wave engine, whose sampling
+    /// depends on the grid.
+    pub fn on_grid(&self, grid: Grid) -> Option<PsfEngine> {
+        let rays = self.rays.clone()?;
+        let channels = self
+            .channels
+            .iter()
+            .map(|c| Channel {
+                resolved: c.resolved.clone(),
+                wave: None,
+            })
+            .collect();
+        Some(PsfEngine {
+            grid,
+            method: self.method,
+            channels,
+            rays: Some(rays),
         })
     }
 
@@ -314,6 +365,15 @@ impl PsfEngine {
                     .collect()
             })
             .collect()
+    }
+}
+
+/// The `auto` rule (module documentation) for the FFT length the wave method would need.
+fn auto_rule(fft_len: usize) -> MethodUsed {
+    if fft_len <= AUTO_MAX_FFT {
+        MethodUsed::Wave
+    } else {
+        MethodUsed::Geometric
     }
 }
 
