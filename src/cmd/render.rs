@@ -224,19 +224,32 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     for eye in &eyes {
         let (accommodation_d, accommodation_from) = accommodation_of(args, eye)?;
         let t = Instant::now();
-        let (planes, method) = psf_planes(args, eye, pupil_mm, accommodation_d, &planes_d, arcmin)
-            .with_context(|| format!("PSFs of eye {:?}", eye.name))?;
-        let seconds_psf = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let bar = progress_bar(args.quiet, planes.len());
-        let progress = |done: usize, total: usize| {
+        // One bar for both phases (PSFs per plane, then layers), shown once the work has
+        // taken a second.
+        let bar = progress_bar(args.quiet, planes_d.len());
+        let show = |done: usize, total: usize| {
             if t.elapsed().as_secs_f64() > PROGRESS_AFTER_S && bar.is_hidden() && !args.quiet {
                 bar.set_draw_target(ProgressDrawTarget::stderr());
             }
             bar.set_length(total as u64);
             bar.set_position(done as u64);
         };
-        let out = render::render(&image, &depth, &planes, &settings, &progress)?;
+        bar.set_message("PSFs");
+        let (planes, method) = psf_planes(
+            args,
+            eye,
+            pupil_mm,
+            accommodation_d,
+            &planes_d,
+            arcmin,
+            &|done| show(done, planes_d.len()),
+        )
+        .with_context(|| format!("PSFs of eye {:?}", eye.name))?;
+        let seconds_psf = t.elapsed().as_secs_f64();
+        let t_render = Instant::now();
+        bar.set_message("layers");
+        show(0, planes.len());
+        let out = render::render(&image, &depth, &planes, &settings, &show)?;
         bar.finish_and_clear();
         reduced_layers = out.layers.iter().filter(|l| l.reduce > 1).count();
         reports.push(EyeReport {
@@ -247,7 +260,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             accommodation_from,
             method,
             seconds_psf,
-            seconds_render: t.elapsed().as_secs_f64(),
+            seconds_render: t_render.elapsed().as_secs_f64(),
         });
         outputs.push(out.image);
     }
@@ -401,6 +414,7 @@ fn psf_planes(
     accommodation_d: f64,
     planes_d: &[f64],
     arcmin: f64,
+    progress: &dyn Fn(usize),
 ) -> Result<(Vec<DepthPlane>, String)> {
     let opts = PsfOptions {
         method: args.method.into(),
@@ -507,6 +521,7 @@ fn psf_planes(
                     PlanePsf::Mono(it.next().expect("one channel"))
                 });
             }
+            progress(result.iter().filter(|r| r.is_some()).count());
         }
     }
     let planes = planes_d
@@ -528,7 +543,7 @@ fn progress_bar(quiet: bool, len: usize) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::hidden());
     if !quiet {
         bar.set_style(
-            ProgressStyle::with_template("rendering {bar:40} {pos}/{len} layers {elapsed}")
+            ProgressStyle::with_template("{msg:6} {bar:40} {pos}/{len} {elapsed}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
     }
