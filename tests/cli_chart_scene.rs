@@ -225,6 +225,69 @@ fn scene_depth_is_readable_by_vsi_render() {
     assert_eq!(png_size(&out), (160, 120));
 }
 
+/// Regression: `--depth-out` wrote depth through the colour writer, so a `.npy` came out
+/// H x W x 3 and a `.png` as 8-bit sRGB, neither of which `vsi render` could take.
+#[test]
+fn scene_depth_out_in_every_format_is_readable_by_vsi_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
+    let img = dir.path().join("s.png");
+    for (name, unit) in [("d.npy", "m"), ("d.pfm", "m"), ("d.exr", "m"), ("d.png", "mm")] {
+        let depth = dir.path().join(name);
+        vsi()
+            .arg("scene")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&img)
+            .arg("--depth-out")
+            .arg(&depth)
+            .assert()
+            .success();
+        let out = dir.path().join("r.png");
+        vsi()
+            .args(["render", "ideal", "--quiet", "--arcmin-per-px", "3"])
+            .args(["--depth-unit", unit, "--image"])
+            .arg(&img)
+            .arg("--depth")
+            .arg(&depth)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .success();
+    }
+}
+
+#[test]
+fn scene_depth_a_png_cannot_hold_and_bad_extensions_exit_2_leaving_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let street = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/street.toml");
+    let out = vsi()
+        .arg("scene")
+        .arg(&street)
+        .arg("-o")
+        .arg(dir.path().join("s.png"))
+        .arg("--depth-out")
+        .arg(dir.path().join("d.png"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("d.png") && err.contains("inf"), "{err}");
+    let bar = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
+    vsi()
+        .arg("scene")
+        .arg(&bar)
+        .arg("-o")
+        .arg(dir.path().join("s.bmp"))
+        .assert()
+        .code(2);
+    vsi()
+        .args(["chart", "-o"])
+        .arg(dir.path().join("c.jpg"))
+        .assert()
+        .code(2);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
 #[test]
 fn demo_writes_a_gallery_whose_pictures_all_exist() {
     let dir = tempfile::tempdir().unwrap();

@@ -142,7 +142,7 @@ pub fn run(args: &ChartArgs) -> Result<()> {
             .depth_out
             .clone()
             .unwrap_or_else(|| depth_path_for(&args.output));
-        super::output::write_depth_exr(&depth_path, w, h, &depth)?;
+        super::output::write_depth(&depth_path, w, h, &depth)?;
         println!(
             "{summary} -> {} (depth {})",
             args.output.display(),
@@ -159,7 +159,7 @@ pub fn run(args: &ChartArgs) -> Result<()> {
         super::output::write_gray(sharp, w, h, chart.luminance())?;
     }
     if let Some(depth_path) = &args.depth_out {
-        super::output::write_depth_exr(depth_path, w, h, &depth)?;
+        super::output::write_depth(depth_path, w, h, &depth)?;
     }
     println!(
         "{summary}, seen by {} ({:.2} mm pupil, {} PSF of {} px) -> {}",

@@ -138,7 +138,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let street_img = scene::rasterize(&street);
     let (sw, sh) = (street.view.width, street.view.height);
     super::output::write_interleaved(&dir.join("street.png"), sw, sh, &street_img.rgb)?;
-    super::output::write_depth_exr(&dir.join("street-depth.exr"), sw, sh, &street_img.depth_m)?;
+    super::output::write_depth(&dir.join("street-depth.exr"), sw, sh, &street_img.depth_m)?;
 
     let mut rows = Vec::new();
     let mut thumbs: Vec<Vec<f32>> = Vec::new();

@@ -2,8 +2,8 @@
 //! atomically.
 //!
 //! Colour goes through `vsi_io::image_file` (sRGB PNG, or linear EXR/NPY by extension); depth
-//! goes to a float OpenEXR file in metres along the line of sight (infinity allowed), which
-//! `vsi render --depth` reads directly.
+//! goes by extension to a float OpenEXR, PFM or NPY file in metres along the line of sight
+//! (infinity allowed), or a 16-bit PNG in millimetres, which `vsi render --depth` reads.
 
 use anyhow::Result;
 use std::path::Path;
@@ -14,6 +14,9 @@ fn failure(e: impl std::fmt::Display) -> anyhow::Error {
 
 /// Writes planar linear RGB (by extension: sRGB PNG, linear EXR or NPY).
 pub fn write_rgb(path: &Path, width: usize, height: usize, channels: &[Vec<f32>; 3]) -> Result<()> {
+    if vsi_io::image_file::OutputKind::from_path(path).is_none() {
+        anyhow::bail!("{}: output must end in .png, .exr or .npy", path.display());
+    }
     vsi_io::image_file::write_image(
         path,
         width,
@@ -37,19 +40,15 @@ pub fn write_gray(path: &Path, width: usize, height: usize, gray: &[f32]) -> Res
     write_rgb(path, width, height, &channels)
 }
 
-/// Writes a depth map in metres as a float OpenEXR file, the depth in each of R, G and B (so
-/// any EXR reader, `vsi render --depth` included, takes it; infinity stays infinity).
-pub fn write_depth_exr(path: &Path, width: usize, height: usize, depth_m: &[f32]) -> Result<()> {
-    let channels = [depth_m.to_vec(), depth_m.to_vec(), depth_m.to_vec()];
-    vsi_io::image_file::write_image(
-        path,
-        width,
-        height,
-        &channels,
-        vsi_io::image_file::PngDepth::Eight,
-        &[],
-    )
-    .map_err(failure)
+/// Writes a depth map in metres by extension (`vsi_io::depth_write`: EXR `Z` channel, PFM,
+/// NPY, or 16-bit PNG in millimetres), which `vsi render --depth` reads back.
+pub fn write_depth(path: &Path, width: usize, height: usize, depth_m: &[f32]) -> Result<()> {
+    use vsi_io::depth_write::{write_depth, DepthWriteError};
+    match write_depth(path, width, height, depth_m) {
+        Ok(()) => Ok(()),
+        Err(e @ (DepthWriteError::Write(_) | DepthWriteError::Encode { .. })) => Err(failure(e)),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// `dir/name` with `-suffix` before the extension: `out.png` -> `out-reference.png`.

@@ -130,12 +130,20 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     let (w, h) = (view.width, view.height);
     let Some(spec) = args.eye.eye.as_deref() else {
         let image = scene::rasterize(&scene);
-        super::output::write_interleaved(&args.output, w, h, &image.rgb)?;
         let depth_path = args
             .depth_out
             .clone()
             .unwrap_or_else(|| super::chart::depth_path_for(&args.output));
-        super::output::write_depth_exr(&depth_path, w, h, &image.depth_m)?;
+        // The depth first: a format that cannot hold it (a PNG and the sky) then leaves no
+        // colour image behind either.
+        if vsi_io::image_file::OutputKind::from_path(&args.output).is_none() {
+            anyhow::bail!(
+                "{}: output must end in .png, .exr or .npy",
+                args.output.display()
+            );
+        }
+        super::output::write_depth(&depth_path, w, h, &image.depth_m)?;
+        super::output::write_interleaved(&args.output, w, h, &image.rgb)?;
         let finite = image.depth_m.iter().filter(|d| d.is_finite());
         let (near, far) = finite.fold((f32::INFINITY, 0.0f32), |(n, f), d| (n.min(*d), f.max(*d)));
         let sky = image.depth_m.iter().any(|d| d.is_infinite());
@@ -159,7 +167,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     }
     let image = scene::rasterize(&scene);
     if let Some(depth_path) = &args.depth_out {
-        super::output::write_depth_exr(depth_path, w, h, &image.depth_m)?;
+        super::output::write_depth(depth_path, w, h, &image.depth_m)?;
     }
     let reference = |wavefront: &optics::Wavefront| {
         let settings = scene::ReferenceSettings {
