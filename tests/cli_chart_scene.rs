@@ -232,7 +232,12 @@ fn scene_depth_out_in_every_format_is_readable_by_vsi_render() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
     let img = dir.path().join("s.png");
-    for (name, unit) in [("d.npy", "m"), ("d.pfm", "m"), ("d.exr", "m"), ("d.png", "mm")] {
+    for (name, unit) in [
+        ("d.npy", "m"),
+        ("d.pfm", "m"),
+        ("d.exr", "m"),
+        ("d.png", "mm"),
+    ] {
         let depth = dir.path().join(name);
         vsi()
             .arg("scene")

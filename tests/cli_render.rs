@@ -176,6 +176,16 @@ fn bad_inputs_exit_2_and_leave_no_output() {
     v[(3 * W + 5) as usize] = -2.0;
     vsi_io::npy::write_npy_f32(&neg, &[H as usize, W as usize], &v).unwrap();
     fails_cleanly(&["--fov-deg", "40"], Some(&neg), "row 3, column 5");
+    // A depth nearer than 1 cm (here millimetres read as metres), named by its pixel.
+    let near = dir.path().join("near.npy");
+    let mut v = vec![1.0f32; (W * H) as usize];
+    v[(4 * W + 6) as usize] = 0.005;
+    vsi_io::npy::write_npy_f32(&near, &[H as usize, W as usize], &v).unwrap();
+    fails_cleanly(
+        &["--fov-deg", "40"],
+        Some(&near),
+        "row 4, column 6 is 0.0050 m",
+    );
     // Holes without --fill-holes, then with it.
     let holes = dir.path().join("holes.png");
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(W, H, |x, y| {

@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use optics::psf::options::{Grid, Method, MethodUsed, PsfOptions, MAX_SIZE};
+use optics::psf::options::{Grid, Method, MethodUsed, PsfOptions, MAX_SIZE, MAX_VERGENCE_D};
 use optics::psf::stack::PsfEngine;
 use optics::refraction::{PowerVector, RefractionMethod};
 use optics::Eye;
@@ -332,6 +332,12 @@ fn read_scene_depth(args: &RenderArgs, w: usize, h: usize) -> Result<DepthMap> {
             bail!("--distance-m must be a positive distance in metres (or inf), got {m}");
         }
         let d = if m.is_infinite() { 0.0 } else { 1.0 / m };
+        if d > MAX_VERGENCE_D {
+            bail!(
+                "--distance-m {m} is nearer than the {} m vsi simulates",
+                1.0 / MAX_VERGENCE_D
+            );
+        }
         return Ok(DepthMap::uniform(w, h, d as f32)?);
     }
     let path = args
@@ -355,6 +361,21 @@ fn read_scene_depth(args: &RenderArgs, w: usize, h: usize) -> Result<DepthMap> {
             d.width(),
             d.height(),
             args.image.display()
+        );
+    }
+    // PSFs are computed for vergences up to MAX_VERGENCE_D: nearer than 1 cm is not an eye's
+    // world, and most likely a unit mistake.
+    if let Some(i) = d.diopters().iter().position(|&v| v as f64 > MAX_VERGENCE_D) {
+        bail!(
+            "{}: depth at row {}, column {} is {:.4} m ({:.1} D), nearer than the {} m vsi simulates; check --depth-unit ({}) and --depth-scale ({})",
+            path.display(),
+            i / w,
+            i % w,
+            1.0 / d.diopters()[i],
+            d.diopters()[i],
+            1.0 / MAX_VERGENCE_D,
+            args.depth_unit,
+            args.depth_scale
         );
     }
     if read.holes_filled > 0 && !args.quiet {
@@ -602,8 +623,11 @@ fn write_outputs(
     )
     .map_err(|e| anyhow::Error::new(Failure(e.to_string())))?;
     let sidecar = sidecar_path(&args.output);
-    vsi_io::write_bytes_atomic(&sidecar, json.as_bytes())
-        .map_err(|e| anyhow::Error::new(Failure(e.to_string())))?;
+    if let Err(e) = vsi_io::write_bytes_atomic(&sidecar, json.as_bytes()) {
+        // The image without its settings is half an output: take it back.
+        let _ = std::fs::remove_file(&args.output);
+        return Err(anyhow::Error::new(Failure(e.to_string())));
+    }
     Ok(())
 }
 

@@ -273,7 +273,7 @@ fn read_npy_depth(path: &Path) -> Result<Raw, DepthFileError> {
         width,
         height,
         values: arr.data,
-        integer: false,
+        integer: arr.integer,
     })
 }
 
@@ -432,6 +432,35 @@ mod tests {
         Image::from_layer(layer).write().to_file(&p).unwrap();
         let d = read_depth(&p, &opts(DepthUnit::Meters)).unwrap().depth;
         assert_eq!(d.diopters(), &[0.5, 0.0, 2.0, 0.25]);
+    }
+
+    /// Regression: a 0 in an integer `.npy` depth was "a distance of 0", not a hole.
+    #[test]
+    fn zero_in_a_uint16_npy_is_a_hole() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("d.npy");
+        let header = "{'descr': '<u2', 'fortran_order': False, 'shape': (1, 3), }";
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        let pad = 64 - (10 + header.len() + 1) % 64;
+        let len = (header.len() + pad + 1) as u16;
+        bytes.extend(len.to_le_bytes());
+        bytes.extend(header.as_bytes());
+        bytes.extend(std::iter::repeat_n(b' ', pad));
+        bytes.push(b'\n');
+        for v in [2000u16, 0, 500] {
+            bytes.extend(v.to_le_bytes());
+        }
+        std::fs::write(&p, bytes).unwrap();
+        let msg = read_depth(&p, &opts(DepthUnit::Millimeters))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("1 pixels have no depth"), "{msg}");
+        let filled = DepthOptions {
+            fill_holes: true,
+            ..opts(DepthUnit::Millimeters)
+        };
+        let d = read_depth(&p, &filled).unwrap();
+        assert_eq!(d.holes_filled, 1);
     }
 
     #[test]

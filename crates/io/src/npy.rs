@@ -40,6 +40,8 @@ pub struct NpyArray {
     pub shape: Vec<usize>,
     /// Values in C (row-major) order.
     pub data: Vec<f64>,
+    /// Whether the stored elements are integers (`uint8`, `uint16`), not floats.
+    pub integer: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,7 +121,11 @@ pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, String> {
     if fortran && shape.len() > 1 {
         data = fortran_to_c(&data, &shape);
     }
-    Ok(NpyArray { shape, data })
+    Ok(NpyArray {
+        shape,
+        data,
+        integer: matches!(element, Element::U1 | Element::U2),
+    })
 }
 
 fn descr_name(e: Element) -> &'static str {
