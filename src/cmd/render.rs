@@ -60,7 +60,8 @@ pub struct RenderArgs {
     /// A flat scene at this distance in metres (an eye chart on a wall); `inf` for infinity.
     #[arg(long, allow_negative_numbers = true)]
     pub distance_m: Option<f64>,
-    /// Horizontal field of view of the image in degrees.
+    /// Horizontal field of view of the image in degrees, as a photo's (rectilinear lens,
+    /// pinhole geometry): pixels are sampled at the angle they subtend at the image centre.
     #[arg(long, group = "angular", allow_negative_numbers = true)]
     pub fov_deg: Option<f64>,
     /// Angular size of one pixel in arcmin.
@@ -285,7 +286,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         width: w,
         height: h,
         arcmin_per_px: arcmin,
-        fov_deg: image.fov_deg(),
+        fov_deg: args.fov_deg.unwrap_or_else(|| image.fov_deg()),
         rgb: args.rgb,
         plane_spacing_d: spacing,
         planes_d,
@@ -304,7 +305,7 @@ fn arcmin_per_px(args: &RenderArgs, width: usize) -> Result<f64> {
             if !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
                 bail!("--fov-deg must be between 0 and 180 degrees, got {fov}");
             }
-            fov * 60.0 / width as f64
+            pinhole_arcmin_per_px(fov, width)
         }
         (_, Some(a), _) => a,
         (_, _, Some(ppi)) => {
@@ -324,6 +325,14 @@ fn arcmin_per_px(args: &RenderArgs, width: usize) -> Result<f64> {
         );
     }
     Ok(a)
+}
+
+/// The angle (arcmin) one pixel subtends at the centre of a rectilinear image `width` pixels
+/// and `fov_deg` degrees wide: `atan(2 tan(fov / 2) / width)`, as `vsi scene` samples its
+/// images. Over 40 degrees this is 4 % more than `fov / width`, the mean over the frame.
+fn pinhole_arcmin_per_px(fov_deg: f64, width: usize) -> f64 {
+    let tan_per_px = 2.0 * (0.5 * fov_deg).to_radians().tan() / width as f64;
+    tan_per_px.atan().to_degrees() * 60.0
 }
 
 fn read_scene_depth(args: &RenderArgs, w: usize, h: usize) -> Result<DepthMap> {
@@ -634,4 +643,20 @@ fn write_outputs(
 /// `OUT.json` beside `OUT.png`.
 fn sidecar_path(out: &Path) -> PathBuf {
     out.with_extension("json")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_photo_field_of_view_samples_the_centre_pixel_as_vsi_scene_does() {
+        // 640 px over 40 degrees: vsi scene's street at 3.910 arcmin per pixel.
+        let a = pinhole_arcmin_per_px(40.0, 640);
+        let view_tan = 2.0 * 20f64.to_radians().tan() / 640.0;
+        assert!((a - view_tan.atan().to_degrees() * 60.0).abs() < 1e-12);
+        assert!((a - 3.910).abs() < 1e-3, "{a}");
+        // Narrow fields agree with fov / width.
+        assert!((pinhole_arcmin_per_px(2.0, 600) - 0.2).abs() < 1e-4);
+    }
 }
