@@ -14,7 +14,9 @@
 //!    slope is not an edge: its steps are alike).
 //! 2. The two surface colours: the mean colour of the pixels within [`WINDOW_PX`] at the near
 //!    side's depth and at the far side's (within `1 / EDGE_RATIO` of the jump, so a third
-//!    surface counts for neither), leaving out edge pixels, which may be mixed themselves.
+//!    surface counts for neither), leaving out edge pixels, which may be mixed themselves. An
+//!    object so thin that all of it is edge (a wire two or three pixels wide) takes its
+//!    purest pixel, the one farthest in colour from the other side.
 //! 3. The mix: `a` is the projection of `c - c_far` onto `c_near - c_far`, clamped to
 //!    `[0, 1]`; pixels whose two colours differ by less than [`MIN_CONTRAST`] are left whole
 //!    (their mix cannot be told, nor does it matter).
@@ -323,17 +325,18 @@ fn edge_sides(w: usize, h: usize, d: &[f32], min_jump_d: f32) -> Vec<(usize, Sid
 
 /// Mean colours of the non-edge pixels near `i` whose depth is that of the near side and of
 /// the far side of the jump from `d_far` to `d_near` (within `1 / EDGE_RATIO` of the jump; a
-/// third surface counts for neither); `None` when a side has none.
+/// third surface counts for neither). A side with only edge pixels (an object two or three
+/// pixels thin, all of it edge) takes its purest one, the farthest in colour from the other
+/// side's mean; `None` when a side has no pixel at all, or neither has a non-edge one.
 fn side_colours(ctx: &Window, i: usize, d_near: f32, d_far: f32) -> Option<([f32; 3], [f32; 3])> {
     let tol = (d_near - d_far) / EDGE_RATIO;
     let (x, y) = (i % ctx.w, i / ctx.w);
     let (mut sums, mut counts) = ([[0.0f32; 3]; 2], [0usize; 2]);
+    let mut edge_pixels: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+    let rgb = |q: usize| [0, 1, 2].map(|k| ctx.image.channel(k)[q]);
     for yy in y.saturating_sub(WINDOW_PX)..(y + WINDOW_PX + 1).min(ctx.h) {
         for xx in x.saturating_sub(WINDOW_PX)..(x + WINDOW_PX + 1).min(ctx.w) {
             let q = yy * ctx.w + xx;
-            if ctx.edge[q] {
-                continue;
-            }
             let s = if (ctx.d[q] - d_near).abs() <= tol {
                 0
             } else if (ctx.d[q] - d_far).abs() <= tol {
@@ -341,17 +344,33 @@ fn side_colours(ctx: &Window, i: usize, d_near: f32, d_far: f32) -> Option<([f32
             } else {
                 continue;
             };
+            if ctx.edge[q] {
+                edge_pixels[s].push(q);
+                continue;
+            }
             counts[s] += 1;
-            for (k, v) in sums[s].iter_mut().enumerate() {
-                *v += ctx.image.channel(k)[q];
+            for (v, c) in sums[s].iter_mut().zip(rgb(q)) {
+                *v += c;
             }
         }
     }
-    if counts.contains(&0) {
-        return None;
-    }
     let mean = |s: usize| sums[s].map(|v| v / counts[s] as f32);
-    Some((mean(0), mean(1)))
+    let purest = |s: usize, other: [f32; 3]| {
+        edge_pixels[s]
+            .iter()
+            .map(|&q| rgb(q))
+            .filter(|c| c.iter().all(|v| v.is_finite()))
+            .max_by(|a, b| {
+                let (da, db) = (sub(*a, other), sub(*b, other));
+                dot(da, da).total_cmp(&dot(db, db))
+            })
+    };
+    match counts {
+        [0, 0] => None,
+        [0, _] => Some((purest(0, mean(1))?, mean(1))),
+        [_, 0] => Some((mean(0), purest(1, mean(0))?)),
+        _ => Some((mean(0), mean(1))),
+    }
 }
 
 /// The largest `s` in `[0, 1]` with `c - s part >= 0` in every channel.

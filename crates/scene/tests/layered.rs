@@ -34,6 +34,36 @@ fn the_occluding_bar_is_within_40_db_of_the_reference() {
     }
 }
 
+/// Regression: a wire 2.75 px wide is all edge pixels, so matting found no colour for it and
+/// left its antialiased fringe at the wall's depth, a ghost line beside it (30.0 dB).
+#[test]
+fn a_thin_near_wire_leaves_no_ghost_on_the_far_wall() {
+    let text = r#"
+        [view]
+        fov_deg = 2.0
+        width = 120
+        height = 120
+        [[object]]
+        distance_m = 0.5
+        size_m = [0.0004, 1.0]
+        color = [1, 1, 1]
+        [[object]]
+        shape = "plane"
+        distance_m = 5.0
+        color = [0.02, 0.02, 0.02]
+    "#;
+    let s = parse(text, "wire.toml", "wire", Path::new(".")).unwrap();
+    let eye = optics::presets::preset("ideal").unwrap().eye();
+    let layered = simulate(&rasterize(&s), &eye, &SimulateSettings::default())
+        .unwrap()
+        .image
+        .to_interleaved();
+    let exact = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
+    let psnr = scene::compare::psnr_db(&layered, &exact);
+    eprintln!("thin wire: PSNR {psnr:.2} dB");
+    assert!(psnr >= 40.0, "{psnr}");
+}
+
 #[ignore = "survey of every preset, for the figures in the notes"]
 #[test]
 fn every_preset_against_the_reference() {
