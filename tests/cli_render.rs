@@ -235,6 +235,34 @@ fn bad_inputs_exit_2_and_leave_no_output() {
         None,
         "pupil",
     );
+    // Options that would be silently ignored: a PNG bit depth for EXR, an age with no fixation.
+    fails_cleanly_to(
+        "out.exr",
+        &["--distance-m", "1", "--fov-deg", "40", "--bit-depth", "16"],
+        None,
+        "--bit-depth",
+    );
+    let (photo, _) = scene();
+    let out = dir.path().join("aged.png");
+    let assert = vsi()
+        .args([
+            "render",
+            "normal",
+            "--distance-m",
+            "1",
+            "--fov-deg",
+            "40",
+            "--age",
+            "40",
+        ])
+        .arg("--image")
+        .arg(&photo)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(stderr.contains("--fixate-m") && !out.exists(), "{stderr}");
 }
 
 /// `--quiet` silences stderr entirely: no progress bar and no notices. Without it the one

@@ -288,15 +288,14 @@ table {{ border-collapse: collapse; font-size: 0.9em; }} td {{ padding: 0.1em 0.
 (a logMAR 0 letter is 5 arcmin: view the pictures at their pixel size from a distance where one pixel subtends
 {a:.2} arcmin to see them at their true size). The street is {sw} x {sh} px over {fov}&deg; ({sa:.2} arcmin per pixel),
 with depths from 0.5 m to the sky at infinity. Images are rendered by the layered method: depth planes spaced
-1 arcmin / pupil diameter in diopters, PSFs by Fourier optics where affordable, else by rays. The PSF is at the
+1 arcmin / pupil diameter in diopters, PSFs by Fourier optics where affordable, else by rays (far from focus). The PSF is at the
 chart's distance, {a:.2} arcmin per pixel, shown relative to its peak. Refraction is the Zernike (second-order)
 sphero-cylinder over the pupil; RMS over the pupil used, piston excluded.</p>
-<div class="pics"><figure><img src="chart.png" width="{cw2}"><figcaption>The chart as drawn</figcaption></figure>
+<div class="pics"><figure><img src="chart.png" width="{cw}"><figcaption>The chart as drawn</figcaption></figure>
 <figure><img src="street.png" width="{sw}"><figcaption>The street as drawn (depth in street-depth.exr)</figcaption></figure></div>
 "#,
         cw = drawn.width(),
         chh = drawn.height(),
-        cw2 = drawn.width() / 2,
         a = drawn.arcmin_per_px(),
         d = drawn.distance_m(),
         sw = street.view.width,
@@ -314,7 +313,7 @@ sphero-cylinder over the pupil; RMS over the pupil used, piston excluded.</p>
 <p class="note">{desc}</p>
 <div class="pics">
 <figure><img class="psf" src="psf-{key}.png"><figcaption>PSF at {d} m</figcaption></figure>
-<figure><img src="chart-{key}.png" width="{cw2}"><figcaption>ETDRS chart at {d} m</figcaption></figure>
+<figure><img src="chart-{key}.png" width="{cw}"><figcaption>ETDRS chart at {d} m</figcaption></figure>
 <figure><img src="street-{key}.png" width="{sw}"><figcaption>Street</figcaption></figure>
 </div></div>
 "#,
@@ -330,7 +329,7 @@ sphero-cylinder over the pupil; RMS over the pupil used, piston excluded.</p>
             desc = escape(&r.description),
             key = r.key,
             d = drawn.distance_m(),
-            cw2 = drawn.width() / 2,
+            cw = drawn.width(),
             sw = street.view.width,
         );
     }

@@ -85,7 +85,7 @@ pub struct RenderArgs {
     #[arg(long, requires = "age")]
     pub fixate_m: Option<f64>,
     /// Age in years, for the amplitude of accommodation with --fixate-m.
-    #[arg(long)]
+    #[arg(long, requires = "fixate_m")]
     pub age: Option<f64>,
     /// Pupil diameter in mm (default: the measured pupil; larger is refused).
     #[arg(long, allow_negative_numbers = true)]
@@ -186,6 +186,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     })?;
     if args.bit_depth != 8 && args.bit_depth != 16 {
         bail!("--bit-depth must be 8 or 16, got {}", args.bit_depth);
+    }
+    if args.bit_depth != 8 && kind != OutputKind::Png {
+        bail!(
+            "{}: --bit-depth is for PNG output; EXR and NPY are written as linear float",
+            args.output.display()
+        );
     }
     let eyes: Vec<Eye> = std::iter::once(&args.eye)
         .chain(&args.compare)
