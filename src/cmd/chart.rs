@@ -30,7 +30,7 @@ pub struct ChartArgs {
     #[arg(long)]
     pub width: Option<usize>,
     /// Display model: the screen's pixel density in pixels per inch (with --viewing-distance-m).
-    #[arg(long, requires = "viewing_distance_m")]
+    #[arg(long, alias = "display-ppi", requires = "viewing_distance_m")]
     pub screen_ppi: Option<f64>,
     /// Display model: the viewer's distance from the screen in metres.
     #[arg(long, requires = "screen_ppi")]

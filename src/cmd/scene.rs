@@ -43,7 +43,12 @@ pub struct EyeArgs {
     #[arg(long)]
     pub allow_extrapolation: bool,
     /// Accommodation in diopters relative to the eye's measured state.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long = "accommodation-D",
+        alias = "accommodation-d",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub accommodation_d: f64,
     /// PSF method of the layered render [default: auto; geometric with --compare-reference].
     #[arg(long, value_enum)]
