@@ -114,6 +114,28 @@ fn tilted_uniform_plane_has_no_seams() {
     }
 }
 
+/// Renders with identity PSFs on planes `spacing` apart and checks the image comes back.
+fn assert_identity_render_gives_back(
+    img: &LinearImage,
+    depth: &DepthMap,
+    spacing: f64,
+    what: &str,
+) {
+    let planes: Vec<DepthPlane> = plan_planes(depth, spacing)
+        .into_iter()
+        .map(|d| DepthPlane {
+            diopters: d,
+            psf: PlanePsf::Mono(optics::Psf::delta(1, ARCMIN).unwrap()),
+        })
+        .collect();
+    let out = render(img, depth, &planes, &RenderSettings::default(), &quiet).unwrap();
+    for c in 0..3 {
+        for (a, b) in out.image.channel(c).iter().zip(img.channel(c)) {
+            assert!((a - b).abs() < 1e-5, "{what}: {a} {b}");
+        }
+    }
+}
+
 /// With identity PSFs the layers must add back up to the input exactly, whatever the depth
 /// (occlusions, slopes, holes in layers).
 #[test]
@@ -122,19 +144,7 @@ fn identity_psfs_give_back_the_image() {
     let img = textured(w, h, 5);
     let depth: Vec<f32> = pseudo_random(w * h, 9).iter().map(|v| 3.0 * v).collect();
     let depth = DepthMap::from_diopters(w, h, depth).unwrap();
-    let planes: Vec<DepthPlane> = plan_planes(&depth, 0.1)
-        .into_iter()
-        .map(|d| DepthPlane {
-            diopters: d,
-            psf: PlanePsf::Mono(optics::Psf::delta(1, ARCMIN).unwrap()),
-        })
-        .collect();
-    let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
-    for c in 0..3 {
-        for (a, b) in out.image.channel(c).iter().zip(img.channel(c)) {
-            assert!((a - b).abs() < 1e-5, "{a} {b}");
-        }
-    }
+    assert_identity_render_gives_back(&img, &depth, 0.1, "random depth");
 }
 
 /// `progress(done, total)` comes once per non-empty layer, in order, with the same total:
@@ -183,22 +193,8 @@ fn split_edge_pixels_conserve_colour_whatever_the_plane_spacing() {
             })
             .collect();
         let depth = DepthMap::from_diopters(w, h, depth).unwrap();
-        let planes: Vec<DepthPlane> = plan_planes(&depth, spacing)
-            .into_iter()
-            .map(|d| DepthPlane {
-                diopters: d,
-                psf: PlanePsf::Mono(optics::Psf::delta(1, ARCMIN).unwrap()),
-            })
-            .collect();
-        let out = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
-        for c in 0..3 {
-            for (a, b) in out.image.channel(c).iter().zip(img.channel(c)) {
-                assert!(
-                    (a - b).abs() < 1e-5,
-                    "bar {bar_d} D, spacing {spacing}: {a} {b}"
-                );
-            }
-        }
+        let what = format!("bar {bar_d} D, spacing {spacing}");
+        assert_identity_render_gives_back(&img, &depth, spacing, &what);
     }
 }
 

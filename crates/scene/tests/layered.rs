@@ -9,14 +9,19 @@ use std::path::Path;
 fn layered_vs_reference(scene_name: &str, eye_name: &str) -> f64 {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     let s = load(&root.join(format!("{scene_name}.toml"))).unwrap();
+    psnr_of(&s, eye_name)
+}
+
+/// [`layered_vs_reference`] for a scene already loaded.
+fn psnr_of(s: &scene::Scene, eye_name: &str) -> f64 {
     let eye = optics::presets::preset(eye_name).unwrap().eye();
-    let layered = simulate(&rasterize(&s), &eye, &SimulateSettings::default())
+    let layered = simulate(&rasterize(s), &eye, &SimulateSettings::default())
         .unwrap()
         .image
         .to_interleaved();
-    let exact = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
+    let exact = render_reference(s, &eye.wavefront, &ReferenceSettings::default());
     let psnr = scene::compare::psnr_db(&layered, &exact);
-    eprintln!("{scene_name}, {eye_name}: PSNR {psnr:.2} dB");
+    eprintln!("{}, {eye_name}: PSNR {psnr:.2} dB", s.name);
     psnr
 }
 
@@ -53,14 +58,7 @@ fn a_thin_near_wire_leaves_no_ghost_on_the_far_wall() {
         color = [0.02, 0.02, 0.02]
     "#;
     let s = parse(text, "wire.toml", "wire", Path::new(".")).unwrap();
-    let eye = optics::presets::preset("ideal").unwrap().eye();
-    let layered = simulate(&rasterize(&s), &eye, &SimulateSettings::default())
-        .unwrap()
-        .image
-        .to_interleaved();
-    let exact = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
-    let psnr = scene::compare::psnr_db(&layered, &exact);
-    eprintln!("thin wire: PSNR {psnr:.2} dB");
+    let psnr = psnr_of(&s, "ideal");
     assert!(psnr >= 40.0, "{psnr}");
 }
 
