@@ -193,38 +193,6 @@ fn scene_compare_reference_reports_psnr_and_writes_three_images() {
     }
 }
 
-#[test]
-fn scene_depth_is_readable_by_vsi_render() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
-    let (img, depth) = (dir.path().join("s.png"), dir.path().join("s-depth.exr"));
-    vsi()
-        .arg("scene")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&img)
-        .assert()
-        .success();
-    let out = dir.path().join("r.png");
-    vsi()
-        .args([
-            "render",
-            "ideal",
-            "--quiet",
-            "--arcmin-per-px",
-            "3",
-            "--image",
-        ])
-        .arg(&img)
-        .arg("--depth")
-        .arg(&depth)
-        .arg("-o")
-        .arg(&out)
-        .assert()
-        .success();
-    assert_eq!(png_size(&out), (160, 120));
-}
-
 /// Regression: `--depth-out` wrote depth through the colour writer, so a `.npy` came out
 /// H x W x 3 and a `.png` as 8-bit sRGB, neither of which `vsi render` could take.
 #[test]
@@ -232,22 +200,23 @@ fn scene_depth_out_in_every_format_is_readable_by_vsi_render() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/occluding-bar.toml");
     let img = dir.path().join("s.png");
-    for (name, unit) in [
-        ("d.npy", "m"),
-        ("d.pfm", "m"),
-        ("d.exr", "m"),
-        ("d.png", "mm"),
-    ] {
-        let depth = dir.path().join(name);
-        vsi()
-            .arg("scene")
-            .arg(&scene)
-            .arg("-o")
-            .arg(&img)
-            .arg("--depth-out")
-            .arg(&depth)
-            .assert()
-            .success();
+    // `None`: the default, `s-depth.exr` beside the image.
+    let formats = [
+        None,
+        Some("d.npy"),
+        Some("d.pfm"),
+        Some("d.exr"),
+        Some("d.png"),
+    ];
+    for name in formats {
+        let depth = dir.path().join(name.unwrap_or("s-depth.exr"));
+        let unit = if name == Some("d.png") { "mm" } else { "m" };
+        let mut cmd = vsi();
+        cmd.arg("scene").arg(&scene).arg("-o").arg(&img);
+        if name.is_some() {
+            cmd.arg("--depth-out").arg(&depth);
+        }
+        cmd.assert().success();
         let out = dir.path().join("r.png");
         vsi()
             .args(["render", "ideal", "--quiet", "--arcmin-per-px", "3"])
@@ -259,6 +228,7 @@ fn scene_depth_out_in_every_format_is_readable_by_vsi_render() {
             .arg(&out)
             .assert()
             .success();
+        assert_eq!(png_size(&out), (160, 120));
     }
 }
 
