@@ -152,15 +152,15 @@ pub fn run(args: &SceneArgs) -> Result<()> {
         let finite = image.depth_m.iter().filter(|d| d.is_finite());
         let (near, far) = finite.fold((f32::INFINITY, 0.0f32), |(n, f), d| (n.min(*d), f.max(*d)));
         let sky = image.depth_m.iter().any(|d| d.is_infinite());
+        let depths = match (near.is_finite(), sky) {
+            (true, true) => format!("depth {near:.3} to {far:.3} m and background at infinity"),
+            (true, false) => format!("depth {near:.3} to {far:.3} m"),
+            (false, _) => "no object in view, background at infinity".to_string(),
+        };
         println!(
-            "{}: {w} x {h} px at {:.3} arcmin/px, depth {near:.3} to {far:.3} m{} -> {} (depth {})",
+            "{}: {w} x {h} px at {:.3} arcmin/px, {depths} -> {} (depth {})",
             scene.name,
             image.arcmin_per_px,
-            if sky {
-                " and background at infinity"
-            } else {
-                ""
-            },
             args.output.display(),
             depth_path.display()
         );
