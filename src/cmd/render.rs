@@ -495,28 +495,9 @@ fn psf_planes(
             let size = sizes[group[0]];
             let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
             let grid = Grid::new(size, arcmin)?;
-            let used = PsfEngine::method_for(eye, &opts, grid, &depths, args.rgb)?;
-            let engine = match traced.as_ref().and_then(|e| e.on_grid(grid)) {
-                Some(shared) if used == MethodUsed::Geometric => shared,
-                _ => {
-                    let opts = PsfOptions {
-                        method: match used {
-                            MethodUsed::Wave => Method::Wave,
-                            MethodUsed::Geometric => Method::Geometric,
-                        },
-                        ..opts.clone()
-                    };
-                    let e = if args.rgb {
-                        PsfEngine::rgb(eye, &opts, grid, &depths)?
-                    } else {
-                        PsfEngine::new(eye, &opts, grid, &depths)?
-                    };
-                    if used == MethodUsed::Geometric {
-                        traced = e.on_grid(grid);
-                    }
-                    e
-                }
-            };
+            let engine =
+                PsfEngine::sharing_rays(eye, &opts, grid, &depths, args.rgb, traced.as_ref())?;
+            let used = engine.method();
             if !methods.contains(&used) {
                 methods.push(used);
             }
@@ -528,22 +509,21 @@ fn psf_planes(
                         .collect::<Result<Vec<_>, _>>()
                 })
                 .collect::<Result<_, _>>()?;
+            // The longest wavelength has the widest diffraction tail.
+            let tail = match used {
+                MethodUsed::Wave => {
+                    let lambda_nm = (0..engine.channels())
+                        .map(|c| engine.wavelength_nm(c))
+                        .fold(0.0, f64::max);
+                    diffraction_tail(lambda_nm, pupil_mm, size, arcmin)
+                }
+                MethodUsed::Geometric => 0.0,
+            };
             for (&i, psfs) in group.iter().zip(computed) {
                 let lost = psfs
                     .iter()
                     .map(|p| p.psf.energy_outside_window())
                     .fold(0.0, f64::max);
-                let tail = match used {
-                    MethodUsed::Wave => diffraction_tail(
-                        engine
-                            .wavelength_nm(0)
-                            .max(engine.wavelength_nm(engine.channels() - 1)),
-                        pupil_mm,
-                        size,
-                        arcmin,
-                    ),
-                    MethodUsed::Geometric => 0.0,
-                };
                 if lost > PSF_WINDOW_LOSS + tail && size < MAX_SIZE {
                     sizes[i] = (2 * size + 1).min(MAX_SIZE);
                     continue;
@@ -558,6 +538,9 @@ fn psf_planes(
                 });
             }
             progress(result.iter().filter(|r| r.is_some()).count());
+            if used == MethodUsed::Geometric {
+                traced = Some(engine);
+            }
         }
     }
     let planes = planes_d

@@ -130,7 +130,7 @@ impl PsfEngine {
         grid: Grid,
         depths_d: &[f64],
     ) -> Result<PsfEngine, ComputeError> {
-        Self::build(eye, opts, grid, depths_d, &[opts.wavelength_nm])
+        Self::build(eye, opts, grid, depths_d, &[opts.wavelength_nm], None)
     }
 
     /// An engine with three channels at the display primaries [`RGB_WAVELENGTHS_NM`]
@@ -142,7 +142,27 @@ impl PsfEngine {
         depths_d: &[f64],
     ) -> Result<PsfEngine, ComputeError> {
         let w = RGB_WAVELENGTHS_NM.map(Some);
-        Self::build(eye, opts, grid, depths_d, &w)
+        Self::build(eye, opts, grid, depths_d, &w, None)
+    }
+
+    /// [`PsfEngine::new`], or [`PsfEngine::rgb`] when `rgb`, taking the traced rays of
+    /// `previous` when both engines are geometric for the same resolved wavefront and ray
+    /// count: tracing is most of the cost of a geometric engine, and a caller with PSF
+    /// windows of several sizes builds one engine per size.
+    pub fn sharing_rays(
+        eye: &Eye,
+        opts: &PsfOptions,
+        grid: Grid,
+        depths_d: &[f64],
+        rgb: bool,
+        previous: Option<&PsfEngine>,
+    ) -> Result<PsfEngine, ComputeError> {
+        if rgb {
+            let w = RGB_WAVELENGTHS_NM.map(Some);
+            Self::build(eye, opts, grid, depths_d, &w, previous)
+        } else {
+            Self::build(eye, opts, grid, depths_d, &[opts.wavelength_nm], previous)
+        }
     }
 
     fn build(
@@ -151,6 +171,7 @@ impl PsfEngine {
         grid: Grid,
         depths_d: &[f64],
         wavelengths: &[Option<f64>],
+        previous: Option<&PsfEngine>,
     ) -> Result<PsfEngine, ComputeError> {
         let own = [opts.object_diopters];
         let depths = if depths_d.is_empty() {
@@ -204,69 +225,16 @@ impl PsfEngine {
         }
         let rays = (method == MethodUsed::Geometric).then(|| {
             let r = &channels[0].resolved;
-            Arc::new(RaySet::new(&r.wavefront, r.rays, r.stiles_crawford))
+            previous
+                .filter(|p| p.channels[0].resolved == *r)
+                .and_then(|p| p.rays.clone())
+                .unwrap_or_else(|| Arc::new(RaySet::new(&r.wavefront, r.rays, r.stiles_crawford)))
         });
         Ok(PsfEngine {
             grid,
             method,
             channels,
             rays,
-        })
-    }
-
-    /// The method [`PsfEngine::new`] (`rgb`: [`PsfEngine::rgb`]) would use for these
-    /// arguments, without building the engine: cheap, so that a caller computing several
-    /// grids can choose per grid.
-    pub fn method_for(
-        eye: &Eye,
-        opts: &PsfOptions,
-        grid: Grid,
-        depths_d: &[f64],
-        rgb: bool,
-    ) -> Result<MethodUsed, ComputeError> {
-        match opts.method {
-            Method::Wave => return Ok(MethodUsed::Wave),
-            Method::Geometric => return Ok(MethodUsed::Geometric),
-            Method::Auto => {}
-        }
-        let wavelengths: Vec<Option<f64>> = if rgb {
-            RGB_WAVELENGTHS_NM.map(Some).to_vec()
-        } else {
-            vec![opts.wavelength_nm]
-        };
-        let mut worst = 0;
-        for l in wavelengths {
-            let r = PsfOptions {
-                wavelength_nm: l,
-                ..opts.clone()
-            }
-            .resolve(eye)?;
-            let v: Vec<f64> = depths_d.iter().map(|&d| r.vergence(d)).collect();
-            let slope = max_slope_mrad(&r.wavefront, &v);
-            let pupil_mm = r.wavefront.pupil_diameter_mm();
-            worst = worst.max(Layout::new(&grid, pupil_mm, r.wavelength_nm, slope).n);
-        }
-        Ok(auto_rule(worst))
-    }
-
-    /// This geometric engine on another output grid, sharing its traced rays (tracing them
-    /// is most of the cost of building one); `None` for a wave engine, whose sampling
-    /// depends on the grid.
-    pub fn on_grid(&self, grid: Grid) -> Option<PsfEngine> {
-        let rays = self.rays.clone()?;
-        let channels = self
-            .channels
-            .iter()
-            .map(|c| Channel {
-                resolved: c.resolved.clone(),
-                wave: None,
-            })
-            .collect();
-        Some(PsfEngine {
-            grid,
-            method: self.method,
-            channels,
-            rays: Some(rays),
         })
     }
 
