@@ -5,18 +5,24 @@
 //! goes by extension to a float OpenEXR, PFM or NPY file in metres along the line of sight
 //! (infinity allowed), or a 16-bit PNG in millimetres, which `vsi render --depth` reads.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::Path;
+use vsi_io::image_file::OutputKind;
 
 fn failure(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(crate::exit::Failure(e.to_string()))
 }
 
+/// The kind of image `path` names by its extension, or the bad-input error that says which
+/// extensions there are.
+pub fn image_kind(path: &Path) -> Result<OutputKind> {
+    OutputKind::from_path(path)
+        .with_context(|| format!("{}: output must end in .png, .exr or .npy", path.display()))
+}
+
 /// Writes planar linear RGB (by extension: sRGB PNG, linear EXR or NPY).
 pub fn write_rgb(path: &Path, width: usize, height: usize, channels: &[Vec<f32>; 3]) -> Result<()> {
-    if vsi_io::image_file::OutputKind::from_path(path).is_none() {
-        anyhow::bail!("{}: output must end in .png, .exr or .npy", path.display());
-    }
+    image_kind(path)?;
     vsi_io::image_file::write_image(
         path,
         width,

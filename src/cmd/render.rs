@@ -178,12 +178,7 @@ struct Report {
 
 /// Runs `vsi render`.
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let kind = OutputKind::from_path(&args.output).with_context(|| {
-        format!(
-            "{}: output must end in .png, .exr or .npy",
-            args.output.display()
-        )
-    })?;
+    let kind = super::output::image_kind(&args.output)?;
     if args.bit_depth != 8 && args.bit_depth != 16 {
         bail!("--bit-depth must be 8 or 16, got {}", args.bit_depth);
     }

@@ -141,12 +141,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
             .unwrap_or_else(|| super::chart::depth_path_for(&args.output));
         // The depth first: a format that cannot hold it (a PNG and the sky) then leaves no
         // colour image behind either.
-        if vsi_io::image_file::OutputKind::from_path(&args.output).is_none() {
-            anyhow::bail!(
-                "{}: output must end in .png, .exr or .npy",
-                args.output.display()
-            );
-        }
+        super::output::image_kind(&args.output)?;
         super::output::write_depth(&depth_path, w, h, &image.depth_m)?;
         super::output::write_interleaved(&args.output, w, h, &image.rgb)?;
         let finite = image.depth_m.iter().filter(|d| d.is_finite());
