@@ -119,20 +119,7 @@ impl Assignment {
     pub fn bounding_boxes(&self, width: usize) -> Vec<Option<Rect>> {
         let mut boxes: Vec<Option<Rect>> = vec![None; self.planes];
         for (i, &p) in self.plane.iter().enumerate() {
-            let (y, x) = (i / width, i % width);
-            let mut grow = |k: usize| {
-                let b = boxes[k].get_or_insert(Rect {
-                    x0: x,
-                    x1: x + 1,
-                    y0: y,
-                    y1: y + 1,
-                });
-                b.x0 = b.x0.min(x);
-                b.x1 = b.x1.max(x + 1);
-                b.y0 = b.y0.min(y);
-                b.y1 = b.y1.max(y + 1);
-            };
-            grow(p as usize);
+            Rect::include(&mut boxes[p as usize], i % width, i / width);
         }
         boxes
     }
@@ -160,6 +147,18 @@ impl Rect {
     /// Height in pixels.
     pub fn height(&self) -> usize {
         self.y1 - self.y0
+    }
+
+    /// Grows the box `b` (`None`: empty) to hold pixel `(x, y)`.
+    pub fn include(b: &mut Option<Rect>, x: usize, y: usize) {
+        let r = b.get_or_insert(Rect {
+            x0: x,
+            x1: x + 1,
+            y0: y,
+            y1: y + 1,
+        });
+        (r.x0, r.x1) = (r.x0.min(x), r.x1.max(x + 1));
+        (r.y0, r.y1) = (r.y0.min(y), r.y1.max(y + 1));
     }
 
     /// Grown by `m` on every side, clipped to `width x height`.

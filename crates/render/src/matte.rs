@@ -186,15 +186,7 @@ impl EdgeSplit {
     pub fn grow(&self, boxes: &mut [Option<Rect>], uses_next: &mut [bool], width: usize) {
         for (k, parts) in self.near.iter().enumerate() {
             for p in parts {
-                let (x, y) = (p.place.index % width, p.place.index / width);
-                let b = boxes[k].get_or_insert(Rect {
-                    x0: x,
-                    x1: x + 1,
-                    y0: y,
-                    y1: y + 1,
-                });
-                (b.x0, b.x1) = (b.x0.min(x), b.x1.max(x + 1));
-                (b.y0, b.y1) = (b.y0.min(y), b.y1.max(y + 1));
+                Rect::include(&mut boxes[k], p.place.index % width, p.place.index / width);
                 uses_next[k] |= p.place.near_t > 0.0;
             }
         }
