@@ -158,6 +158,7 @@ pub fn run(a: PsfArgs) -> anyhow::Result<()> {
         keep_tilt: a.keep_tilt,
         stiles_crawford: a.stiles_crawford,
         rays,
+        ..PsfOptions::default()
     };
     let resolved = opts.resolve(&eye)?;
     let computed: Vec<ComputedPsf> = if a.rgb {

@@ -168,6 +168,7 @@ impl SimArgs {
                 exact: self.exact,
                 edge_matting: !self.no_edge_matting,
                 keep_tilt: self.keep_tilt,
+                ..SimulateOptions::default()
             })
             .collect())
     }

@@ -1,4 +1,8 @@
-//! The Fourier-optics PSF: `|FFT(A exp(i 2 pi W_eff / lambda))|^2`, sampled exactly.
+//! The fine-grid Fourier-optics PSF: `|FFT(A exp(i 2 pi W_eff / lambda))|^2` sampled finely
+//! and summed pixel by pixel. It is the slow, obvious reference (and the benchmarks'
+//! baseline) for the engine vsi renders with, [`crate::psf::nyquist`], which integrates each
+//! pixel exactly from samples at the Nyquist rate; this one approximates the integral by the
+//! midpoint rule on `q x q` samples a pixel, which converges to it as `q` grows.
 //!
 //! Sampling: an FFT of length `N` over pupil samples `dx` apart gives far-field samples
 //! `delta = lambda / (N dx)` apart. vsi picks the fine spacing first, as an odd fraction
@@ -28,8 +32,8 @@ use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 
-use crate::psf::chromatic::stiles_crawford_amplitude;
 use crate::psf::options::{ComputeError, Grid};
+use crate::psf::pupil_field::PupilField;
 use crate::psf::smooth::length_for;
 pub use crate::psf::smooth::next_smooth;
 use crate::psf::Psf;
@@ -46,8 +50,6 @@ pub const NYQUIST_OVERSAMPLE: f64 = 1.5;
 pub const SLOPE_MARGIN: f64 = 1.25;
 /// Fewest pupil samples across the diameter.
 pub const MIN_PUPIL_SAMPLES: f64 = 64.0;
-/// Sub-samples per side used for the area of pupil samples cut by the pupil edge.
-const EDGE_SUPERSAMPLE: usize = 8;
 /// Radii and angles of the polar probe grid for the largest wavefront slope.
 const SLOPE_PROBE_RADII: usize = 32;
 const SLOPE_PROBE_ANGLES: usize = 96;
@@ -106,6 +108,7 @@ impl Layout {
 /// probed on a polar grid that includes the rim.
 pub fn max_slope_mrad(w: &Wavefront, v_d: &[f64]) -> f64 {
     let radius = w.pupil_radius_mm();
+    let poly = crate::psf::poly::CartesianPoly::fit(w);
     let mut ev = w.evaluator();
     let mut max: f64 = 0.0;
     for i in 0..=SLOPE_PROBE_RADII {
@@ -113,7 +116,10 @@ pub fn max_slope_mrad(w: &Wavefront, v_d: &[f64]) -> f64 {
         for k in 0..SLOPE_PROBE_ANGLES {
             let t = 2.0 * std::f64::consts::PI * k as f64 / SLOPE_PROBE_ANGLES as f64;
             let (x, y) = (r * t.cos(), r * t.sin());
-            let (_, gx, gy) = ev.value_and_gradient(x, y);
+            let (_, gx, gy) = match &poly {
+                Some(p) => p.value_and_gradient(x, y),
+                None => ev.value_and_gradient(x, y),
+            };
             for &v in v_d {
                 max = max.max((gx - v * x).hypot(gy - v * y));
             }
@@ -137,20 +143,13 @@ pub struct WaveOutput {
     pub max_phase_step_rad: f64,
 }
 
-/// The Fourier engine of one wavefront at one wavelength on one output grid: pupil samples
+/// The fine-grid engine of one wavefront at one wavelength on one output grid: pupil samples
 /// and FFT plan made once, reused for every vergence.
 pub struct FourierEngine {
     layout: Layout,
     grid: Grid,
-    lambda_um: f64,
     fft: Arc<dyn Fft<f64>>,
-    /// Pupil amplitude, `W` (um) and `r^2` (mm^2) on `(2 half + 1)^2` samples, row = y.
-    amp: Vec<f64>,
-    w_um: Vec<f64>,
-    r2: Vec<f64>,
-    amp_sum: f64,
-    /// Light through the continuous pupil, in sample units (see [`FourierEngine::with_layout`]).
-    amp2_sum: f64,
+    pupil: PupilField,
 }
 
 impl std::fmt::Debug for FourierEngine {
@@ -160,30 +159,6 @@ impl std::fmt::Debug for FourierEngine {
             .field("grid", &self.grid)
             .finish()
     }
-}
-
-/// Fraction of the square sample of side `dx` centred on `(x, y)` inside radius `r`.
-fn coverage(x: f64, y: f64, dx: f64, r: f64) -> f64 {
-    let rc = x.hypot(y);
-    let reach = dx * std::f64::consts::FRAC_1_SQRT_2;
-    if rc + reach <= r {
-        return 1.0;
-    }
-    if rc - reach >= r {
-        return 0.0;
-    }
-    let k = EDGE_SUPERSAMPLE;
-    let mut inside = 0;
-    for a in 0..k {
-        for b in 0..k {
-            let sx = x + dx * ((a as f64 + 0.5) / k as f64 - 0.5);
-            let sy = y + dx * ((b as f64 + 0.5) / k as f64 - 0.5);
-            if sx * sx + sy * sy <= r * r {
-                inside += 1;
-            }
-        }
-    }
-    inside as f64 / (k * k) as f64
 }
 
 impl FourierEngine {
@@ -228,51 +203,11 @@ impl FourierEngine {
         layout: Layout,
         planner: &mut FftPlanner<f64>,
     ) -> FourierEngine {
-        let side = 2 * layout.half + 1;
-        let radius = 0.5 * aperture_mm;
-        let dx = layout.dx_mm;
-        let mut amp = vec![0.0; side * side];
-        let mut w_um = vec![0.0; side * side];
-        let mut r2 = vec![0.0; side * side];
-        amp.par_chunks_mut(side)
-            .zip(w_um.par_chunks_mut(side))
-            .zip(r2.par_chunks_mut(side))
-            .enumerate()
-            .for_each_init(
-                || w.evaluator(),
-                |ev, (iy, ((a_row, w_row), r_row))| {
-                    let y = (iy as f64 - layout.half as f64) * dx;
-                    for ix in 0..side {
-                        let x = (ix as f64 - layout.half as f64) * dx;
-                        let cov = coverage(x, y, dx, radius);
-                        let rr = x * x + y * y;
-                        r_row[ix] = rr;
-                        if cov > 0.0 {
-                            a_row[ix] = cov * stiles_crawford_amplitude(rho, rr);
-                            w_row[ix] = ev.value_um(x, y);
-                        }
-                    }
-                },
-            );
-        let amp_sum = amp.iter().sum();
-        // The light through the continuous pupil is sum(coverage x SC^2) = sum(amp x SC); the
-        // sampled field carries sum(amp^2), less by what the hard edge diffracts beyond the
-        // FFT period. Normalising by the former counts that light as outside the window.
-        let amp2_sum = amp
-            .iter()
-            .zip(&r2)
-            .map(|(a, &rr)| a * stiles_crawford_amplitude(rho, rr))
-            .sum();
         FourierEngine {
             fft: planner.plan_fft_forward(layout.n),
+            pupil: PupilField::new(w, aperture_mm, lambda_nm, rho, layout.half, layout.dx_mm),
             layout,
             grid,
-            lambda_um: lambda_nm * 1e-3,
-            amp,
-            w_um,
-            r2,
-            amp_sum,
-            amp2_sum,
         }
     }
 
@@ -283,35 +218,7 @@ impl FourierEngine {
 
     /// The pupil field `A exp(i 2 pi (W - V r^2 / 2) / lambda)` and its largest phase step.
     fn field(&self, v_d: f64) -> (Vec<Complex64>, f64) {
-        let side = 2 * self.layout.half + 1;
-        let k = 2.0 * std::f64::consts::PI / self.lambda_um;
-        // W_eff in um: r^2 in mm^2 times diopters is 1e-3 mm = 1 um.
-        let phase = |i: usize| k * (self.w_um[i] - 0.5 * v_d * self.r2[i]);
-        let field = (0..side * side)
-            .map(|i| {
-                if self.amp[i] > 0.0 {
-                    Complex64::from_polar(self.amp[i], phase(i))
-                } else {
-                    Complex64::new(0.0, 0.0)
-                }
-            })
-            .collect();
-        let mut step: f64 = 0.0;
-        for iy in 0..side {
-            for ix in 0..side {
-                let i = iy * side + ix;
-                if self.amp[i] == 0.0 {
-                    continue;
-                }
-                if ix + 1 < side && self.amp[i + 1] > 0.0 {
-                    step = step.max((phase(i + 1) - phase(i)).abs());
-                }
-                if iy + 1 < side && self.amp[i + side] > 0.0 {
-                    step = step.max((phase(i + side) - phase(i)).abs());
-                }
-            }
-        }
-        (field, step)
+        self.pupil.field(v_d)
     }
 
     /// `|F|^2` at FFT frequency indices `kys x kxs` (row-major, rows = `kys`).
@@ -360,19 +267,7 @@ impl FourierEngine {
 
     /// The field's transform at continuous frequency `(kx, ky)` (in FFT index units).
     fn direct(&self, field: &[Complex64], kx: f64, ky: f64) -> Complex64 {
-        let side = 2 * self.layout.half + 1;
-        let h = self.layout.half as f64;
-        let w = -2.0 * std::f64::consts::PI / self.layout.n as f64;
-        let ex: Vec<Complex64> = (0..side)
-            .map(|ix| Complex64::from_polar(1.0, w * (ix as f64 - h) * kx))
-            .collect();
-        (0..side)
-            .map(|iy| {
-                let row = &field[iy * side..(iy + 1) * side];
-                let s: Complex64 = row.iter().zip(&ex).map(|(f, e)| f * e).sum();
-                s * Complex64::from_polar(1.0, w * (iy as f64 - h) * ky)
-            })
-            .sum()
+        self.pupil.direct(field, self.layout.n, kx, ky)
     }
 
     /// The PSF at defocus vergence `v_d` (diopters); with `strehl`, also the resolved peak.
@@ -396,12 +291,12 @@ impl FourierEngine {
                 out_row[fc / q] += v;
             }
         }
-        let total = (n * n) as f64 * self.amp2_sum;
+        let total = (n * n) as f64 * self.pupil.amp2_sum;
         let inside: f64 = data.iter().sum::<f64>().min(total);
         if inside <= 0.0 {
             return Err(ComputeError::EmptyWindow { size });
         }
-        let dl_peak = self.amp_sum * self.amp_sum;
+        let dl_peak = self.pupil.amp_sum * self.pupil.amp_sum;
         let centre: Complex64 = field.iter().sum();
         let strehl_center = centre.norm_sqr() / dl_peak;
         let strehl = strehl.then(|| {

@@ -15,12 +15,14 @@ pub mod chromatic;
 pub mod fourier;
 pub mod geometric;
 pub mod metrics;
+pub mod nyquist;
 pub mod options;
 pub mod poly;
+mod pupil_field;
 pub mod smooth;
 pub mod stack;
 
-pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions};
+pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions, WaveEngine};
 pub use stack::{
     compute_psf, compute_rgb, compute_stack, default_spacing_d, depth_planes, ComputedPsf,
     PsfEngine,

@@ -51,6 +51,19 @@ pub enum Method {
     Auto,
 }
 
+/// Which Fourier engine computes wave PSFs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WaveEngine {
+    /// Samples at the intensity's Nyquist rate, each pixel integrated exactly
+    /// ([`crate::psf::nyquist`]).
+    #[default]
+    Nyquist,
+    /// The fine-grid midpoint sums of [`crate::psf::fourier`]: the slow reference that tests
+    /// and benchmarks compare the Nyquist engine with.
+    FineGrid,
+}
+
 /// The method a computation actually used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -105,6 +118,8 @@ pub struct PsfOptions {
     pub stiles_crawford: Option<f64>,
     /// Number of geometric rays (pupil samples); ignored by the Fourier method.
     pub rays: usize,
+    /// The Fourier engine used by the wave method.
+    pub wave_engine: WaveEngine,
 }
 
 impl Default for PsfOptions {
@@ -118,6 +133,7 @@ impl Default for PsfOptions {
             keep_tilt: false,
             stiles_crawford: None,
             rays: DEFAULT_RAYS,
+            wave_engine: WaveEngine::Nyquist,
         }
     }
 }

@@ -73,6 +73,29 @@ impl CartesianPoly {
         unreachable!("index within the term count")
     }
 
+    /// `W` along the row `y = y_mm` as a polynomial in `x`: its coefficients cost one
+    /// Horner scheme in `v` per power of `u`, after which a sample costs one multiply-add per
+    /// order.
+    pub fn row(&self, y_mm: f64) -> RowPoly {
+        let v = y_mm / self.radius_mm;
+        let n = self.order;
+        let mut coef = Vec::with_capacity(n + 1);
+        let mut start = 0;
+        for p in 0..=n {
+            let len = n - p + 1;
+            let g = self.coef[start..start + len]
+                .iter()
+                .rev()
+                .fold(0.0, |g, &a| g * v + a);
+            coef.push(g);
+            start += len;
+        }
+        RowPoly {
+            coef,
+            inv_radius: 1.0 / self.radius_mm,
+        }
+    }
+
     /// `(W in um, dW/dx in mrad, dW/dy in mrad)` at a pupil point in mm.
     #[inline]
     pub fn value_and_gradient(&self, x_mm: f64, y_mm: f64) -> (f64, f64, f64) {
@@ -96,6 +119,22 @@ impl CartesianPoly {
             fv = fv * u + gv;
         }
         (f, fu / self.radius_mm, fv / self.radius_mm)
+    }
+}
+
+/// `W` along one row of the pupil: `sum_p g_p u^p` with `u = x / R` ([`CartesianPoly::row`]).
+#[derive(Debug, Clone)]
+pub struct RowPoly {
+    coef: Vec<f64>,
+    inv_radius: f64,
+}
+
+impl RowPoly {
+    /// `W` in um at `x_mm` on this row.
+    #[inline]
+    pub fn value(&self, x_mm: f64) -> f64 {
+        let u = x_mm * self.inv_radius;
+        self.coef.iter().rev().fold(0.0, |f, &g| f * u + g)
     }
 }
 
@@ -131,6 +170,11 @@ mod tests {
                     (ax - bx).abs() < tol && (ay - by).abs() < tol,
                     "order {order}"
                 );
+            }
+            let row = poly.row(-0.7);
+            for x in [-2.1, 0.0, 0.4, 2.3] {
+                let b = ev.value_um(x, -0.7);
+                assert!((row.value(x) - b).abs() < 1e-9 * (1.0 + b.abs()), "order {order} row");
             }
         }
         let big = Wavefront::new(vec![0.0; 78], 5.0, 550.0).unwrap();

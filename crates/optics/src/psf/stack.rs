@@ -6,8 +6,10 @@
 //! FFT pass or one splat. The method is chosen once for the whole engine so that every
 //! plane of a stack (and every channel of an RGB triple) is computed the same way.
 //!
-//! `auto` rule: the wave method is used when the FFT length it needs for the most defocused
-//! depth of the stack and the shortest wavelength is at most [`AUTO_MAX_FFT`]; beyond that
+//! `auto` rule: the wave method is used when the fine-grid FFT length
+//! ([`crate::psf::fourier::Layout`], 1.5 x the Nyquist rate: the rule predates the Nyquist
+//! engine and keeps its choices) for the most defocused depth of the stack and the shortest
+//! wavelength is at most [`AUTO_MAX_FFT`]; beyond that
 //! the PSF is dominated by geometric blur (the rays spread over more than `AUTO_MAX_FFT / 2.5`
 //! fine samples, i.e. hundreds of diffraction widths) and the geometric method is used.
 //!
@@ -16,14 +18,14 @@
 
 use std::sync::Arc;
 
-use rustfft::FftPlanner;
-
 use crate::eye::Eye;
 use crate::psf::chromatic::RGB_WAVELENGTHS_NM;
-use crate::psf::fourier::{max_slope_mrad, FourierEngine, Layout, AUTO_MAX_FFT, MAX_FFT};
+use crate::psf::fourier::{max_slope_mrad, FourierEngine, Layout, WaveOutput, AUTO_MAX_FFT, MAX_FFT};
+use crate::psf::nyquist::NyquistEngine;
 use crate::psf::geometric::RaySet;
 use crate::psf::options::{
-    check_range, ComputeError, Grid, Method, MethodUsed, PsfOptions, Resolved, MAX_VERGENCE_D,
+    check_range, ComputeError, Grid, Method, MethodUsed, PsfOptions, Resolved, WaveEngine,
+    MAX_VERGENCE_D,
 };
 use crate::psf::Psf;
 use crate::zernike::Mode;
@@ -108,7 +110,31 @@ pub struct ComputedPsf {
 #[derive(Debug)]
 struct Channel {
     resolved: Resolved,
-    wave: Option<FourierEngine>,
+    wave: Option<Wave>,
+}
+
+/// A channel's Fourier engine.
+#[derive(Debug)]
+enum Wave {
+    Nyquist(NyquistEngine),
+    FineGrid(FourierEngine),
+}
+
+impl Wave {
+    fn compute(&self, v_d: f64, strehl: bool) -> Result<WaveOutput, ComputeError> {
+        match self {
+            Wave::Nyquist(e) => e.compute(v_d, strehl),
+            Wave::FineGrid(e) => e.compute(v_d, strehl),
+        }
+    }
+
+    /// FFT length and samples a pixel.
+    fn sampling(&self) -> (usize, usize) {
+        match self {
+            Wave::Nyquist(e) => (e.layout().n, e.layout().q),
+            Wave::FineGrid(e) => (e.layout().n, e.layout().q),
+        }
+    }
 }
 
 /// PSFs of one eye on one grid for a set of depths and wavelengths, with the shared work done
@@ -203,21 +229,26 @@ impl PsfEngine {
             Method::Geometric => MethodUsed::Geometric,
             Method::Auto => auto_rule(resolved.iter().map(|r| needed(r).0).max().unwrap_or(0)),
         };
-        let mut planner = FftPlanner::new();
         let mut channels = Vec::with_capacity(resolved.len());
         for r in resolved {
             let wave = match method {
                 MethodUsed::Wave => {
                     let (_, v) = needed(&r);
-                    Some(FourierEngine::new(
-                        &r.wavefront,
-                        r.wavelength_nm,
-                        r.stiles_crawford,
-                        grid,
-                        &v,
-                        MAX_FFT,
-                        &mut planner,
-                    )?)
+                    let (w, l, rho) = (&r.wavefront, r.wavelength_nm, r.stiles_crawford);
+                    Some(match opts.wave_engine {
+                        WaveEngine::Nyquist => {
+                            Wave::Nyquist(NyquistEngine::new(w, l, rho, grid, &v, MAX_FFT)?)
+                        }
+                        WaveEngine::FineGrid => Wave::FineGrid(FourierEngine::new(
+                            w,
+                            l,
+                            rho,
+                            grid,
+                            &v,
+                            MAX_FFT,
+                            &mut rustfft::FftPlanner::new(),
+                        )?),
+                    })
                 }
                 MethodUsed::Geometric => None,
             };
@@ -276,14 +307,14 @@ impl PsfEngine {
         let (psf, strehl_v, strehl_center, fft_len, fine, rays) = match (&ch.wave, &self.rays) {
             (Some(e), _) => {
                 let out = e.compute(v, strehl)?;
-                let l = e.layout();
+                let (n, q) = e.sampling();
                 phase_step = Some(out.max_phase_step_rad);
                 (
                     out.psf,
                     out.strehl,
                     out.strehl_center,
-                    Some(l.n),
-                    Some(l.q),
+                    Some(n),
+                    Some(q),
                     None,
                 )
             }

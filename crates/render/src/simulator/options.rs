@@ -8,7 +8,7 @@
 
 use optics::psf::chromatic::{refraction_shift_d, RGB_WAVELENGTHS_NM};
 use optics::psf::options::{Resolved, DEFAULT_RAYS, MAX_VERGENCE_D};
-use optics::psf::{ComputeError, Method, PsfOptions};
+use optics::psf::{ComputeError, Method, PsfOptions, WaveEngine};
 use optics::refraction::{PowerVector, RefractionMethod};
 use optics::Eye;
 
@@ -83,6 +83,9 @@ pub struct SimulateOptions {
     pub edge_matting: bool,
     /// Keep the wavefront's tilt (it only shifts the picture).
     pub keep_tilt: bool,
+    /// The Fourier engine of the wave method: the default Nyquist engine, or the slow
+    /// fine-grid reference that benchmarks and tests compare it with.
+    pub wave_engine: WaveEngine,
 }
 
 impl Default for SimulateOptions {
@@ -97,6 +100,7 @@ impl Default for SimulateOptions {
             exact: false,
             edge_matting: true,
             keep_tilt: false,
+            wave_engine: WaveEngine::Nyquist,
         }
     }
 }
@@ -192,6 +196,7 @@ impl SimulateOptions {
             keep_tilt: self.keep_tilt,
             rays: self.rays,
             wavelength_nm: Some(wavelengths[0]),
+            wave_engine: self.wave_engine,
             ..PsfOptions::default()
         };
         // Pupil, wavelength and rays first: the fixating eye's refraction needs the pupil.
