@@ -82,7 +82,11 @@ impl NyquistLayout {
             let dx_mm = lambda_nm * 1e-3 / (period as f64 * s);
             let half = length_for(0.5 * pupil_mm / dx_mm + 0.5);
             let side = half.saturating_mul(2).saturating_add(1);
-            let q = side.saturating_mul(2).saturating_sub(1).div_ceil(period).max(1);
+            let q = side
+                .saturating_mul(2)
+                .saturating_sub(1)
+                .div_ceil(period)
+                .max(1);
             NyquistLayout {
                 period_px: period,
                 q,
@@ -188,17 +192,29 @@ impl AxisIntegral {
             .process_with_scratch(samples, &mut s.spectrum, &mut s.r2c)
             .expect("buffer lengths from the plan");
         let w = self.period;
-        s.folded.iter_mut().for_each(|f| *f = Complex64::new(0.0, 0.0));
-        // Harmonic m lands in bin m mod W', its conjugate -m in bin -m mod W'.
-        let (mut up, mut down) = (0, 0);
-        for m in 0..self.band {
-            let v = s.spectrum[m] * self.transfer[m];
-            s.folded[up] += v;
-            if m > 0 && 2 * m != self.n {
-                s.folded[down] += v.conj();
+        let band = self.band;
+        // The harmonics times the pixel's transfer function, in place.
+        for (v, t) in s.spectrum[..band].iter_mut().zip(&self.transfer) {
+            *v *= *t;
+        }
+        // Harmonic m lands in bin m mod W'; its conjugate -m in bin -m mod W' (m = 0 once,
+        // and the Nyquist harmonic m = n / 2 of an even length is its own conjugate).
+        s.folded.fill(Complex64::new(0.0, 0.0));
+        for chunk in s.spectrum[..band].chunks(w) {
+            for (f, v) in s.folded.iter_mut().zip(chunk) {
+                *f += *v;
             }
-            up = if up + 1 == w { 0 } else { up + 1 };
-            down = if down == 0 { w - 1 } else { down - 1 };
+        }
+        let conj_end = if 2 * (band - 1) == self.n {
+            band - 1
+        } else {
+            band
+        };
+        // Bins of -m for m = 1, 2, ...: W' - 1, W' - 2, ..., 0, then W' - 1 again.
+        for chunk in s.spectrum[1..conj_end].chunks(w) {
+            for (f, v) in s.folded.iter_mut().rev().zip(chunk) {
+                *f += v.conj();
+            }
         }
         // The pixel means are the forward W'-point transform of the folded harmonics, real
         // by their symmetry: the inverse real transform of their conjugates.
@@ -214,10 +230,14 @@ impl AxisIntegral {
             .expect("buffer lengths from the plan, real ends");
         // 1 / M for the harmonics, times q for the units of a sum of q samples.
         let scale = 1.0 / w as f64;
-        let h = (self.size / 2) as isize;
-        for (r, o) in out.iter_mut().enumerate() {
-            let j = (r as isize - h).rem_euclid(w as isize) as usize;
-            *o = s.line[j] * scale;
+        // Offsets -size/2 .. -1 are the period's last bins, 0 .. size/2 its first.
+        let h = self.size / 2;
+        let (neg, pos) = out.split_at_mut(h);
+        for (o, v) in neg.iter_mut().zip(&s.line[w - h..]) {
+            *o = v * scale;
+        }
+        for (o, v) in pos.iter_mut().zip(&s.line[..=h]) {
+            *o = v * scale;
         }
     }
 }
@@ -328,47 +348,54 @@ impl NyquistEngine {
         // Along y per FFT column: the intensity, then its integral over each window row.
         // `by_column[kx * size + r]` is column kx integrated over output row r.
         let mut by_column = vec![0.0; n * size];
-        let peaks: Vec<(f64, usize, usize)> = by_column
-            .par_chunks_mut(size * COLUMN_BLOCK)
-            .enumerate()
-            .map_init(
-                || {
-                    (
-                        vec![vec![zero; n]; COLUMN_BLOCK],
-                        vec![zero; fft.get_inplace_scratch_len()],
-                        vec![0.0; n],
-                        self.axis.scratch(),
-                    )
-                },
-                |(cols, scratch, line, axis), (b, out)| {
-                    let kx0 = b * COLUMN_BLOCK;
-                    let count = out.len() / size;
-                    for c in cols.iter_mut().take(count) {
-                        c.iter_mut().for_each(|v| *v = zero);
-                    }
-                    for iy in 0..side {
-                        let src = &rows[iy * n + kx0..iy * n + kx0 + count];
-                        let at = (iy + n - h) % n;
-                        for (c, v) in cols.iter_mut().zip(src) {
-                            c[at] = *v;
+        let peaks: Vec<(f64, usize, usize)> =
+            by_column
+                .par_chunks_mut(size * COLUMN_BLOCK)
+                .enumerate()
+                .map_init(
+                    || {
+                        (
+                            vec![vec![zero; n]; COLUMN_BLOCK],
+                            vec![zero; fft.get_inplace_scratch_len()],
+                            vec![0.0; n],
+                            self.axis.scratch(),
+                        )
+                    },
+                    |(cols, scratch, line, axis), (b, out)| {
+                        let kx0 = b * COLUMN_BLOCK;
+                        let count = out.len() / size;
+                        for c in cols.iter_mut().take(count) {
+                            c.iter_mut().for_each(|v| *v = zero);
                         }
-                    }
-                    let mut peak = (f64::MIN, 0, 0);
-                    for (i, c) in cols.iter_mut().take(count).enumerate() {
-                        fft.process_with_scratch(c, scratch);
-                        for (ky, (l, v)) in line.iter_mut().zip(c.iter()).enumerate() {
-                            *l = v.norm_sqr();
-                            if *l > peak.0 {
-                                peak = (*l, kx0 + i, ky);
+                        for iy in 0..side {
+                            let src = &rows[iy * n + kx0..iy * n + kx0 + count];
+                            let at = (iy + n - h) % n;
+                            for (c, v) in cols.iter_mut().zip(src) {
+                                c[at] = *v;
                             }
                         }
-                        self.axis
-                            .apply(line, axis, &mut out[i * size..(i + 1) * size]);
-                    }
-                    peak
-                },
-            )
-            .collect();
+                        let mut peak = (f64::MIN, 0, 0);
+                        for (i, c) in cols.iter_mut().take(count).enumerate() {
+                            fft.process_with_scratch(c, scratch);
+                            for (l, v) in line.iter_mut().zip(c.iter()) {
+                                *l = v.norm_sqr();
+                            }
+                            if strehl {
+                                let (ky, &v) = line
+                                    .iter()
+                                    .enumerate()
+                                    .fold((0, &f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+                                if v > peak.0 {
+                                    peak = (v, kx0 + i, ky);
+                                }
+                            }
+                            self.axis
+                                .apply(line, axis, &mut out[i * size..(i + 1) * size]);
+                        }
+                        peak
+                    },
+                )
+                .collect();
         drop(rows);
         // Along x for each window row.
         let mut data = vec![0.0; size * size];
@@ -392,10 +419,11 @@ impl NyquistEngine {
         let centre: Complex64 = field.iter().sum();
         let strehl_center = centre.norm_sqr() / dl_peak;
         let strehl = strehl.then(|| {
-            let (best, kx, ky) = peaks
-                .iter()
-                .copied()
-                .fold((f64::MIN, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
+            let (best, kx, ky) =
+                peaks
+                    .iter()
+                    .copied()
+                    .fold((f64::MIN, 0, 0), |a, b| if b.0 > a.0 { b } else { a });
             let signed = |k: usize| {
                 if k > n / 2 {
                     k as f64 - n as f64

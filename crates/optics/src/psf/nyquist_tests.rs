@@ -62,7 +62,10 @@ fn pixel_integrals_equal_the_fine_grid_reference_as_its_samples_grow() {
         let errs: Vec<f64> = [9, 27, 81]
             .iter()
             .map(|&q| {
-                let slow = fine_grid(&w, grid, q, period).compute(v, false).unwrap().psf;
+                let slow = fine_grid(&w, grid, q, period)
+                    .compute(v, false)
+                    .unwrap()
+                    .psf;
                 max_diff(&nyq, &slow) / peak(&nyq)
             })
             .collect();

@@ -174,7 +174,10 @@ mod tests {
             let row = poly.row(-0.7);
             for x in [-2.1, 0.0, 0.4, 2.3] {
                 let b = ev.value_um(x, -0.7);
-                assert!((row.value(x) - b).abs() < 1e-9 * (1.0 + b.abs()), "order {order} row");
+                assert!(
+                    (row.value(x) - b).abs() < 1e-9 * (1.0 + b.abs()),
+                    "order {order} row"
+                );
             }
         }
         let big = Wavefront::new(vec![0.0; 78], 5.0, 550.0).unwrap();

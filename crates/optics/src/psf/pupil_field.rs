@@ -24,12 +24,13 @@ const EDGE_SUPERSAMPLE: usize = 8;
 
 /// Fraction of the square sample of side `dx` centred on `(x, y)` inside radius `r`.
 fn coverage(x: f64, y: f64, dx: f64, r: f64) -> f64 {
-    let rc = x.hypot(y);
+    // Squared distances: this runs for every sample of every engine.
+    let rc2 = x * x + y * y;
     let reach = dx * std::f64::consts::FRAC_1_SQRT_2;
-    if rc + reach <= r {
+    if r > reach && rc2 <= (r - reach) * (r - reach) {
         return 1.0;
     }
-    if rc - reach >= r {
+    if rc2 >= (r + reach) * (r + reach) {
         return 0.0;
     }
     let k = EDGE_SUPERSAMPLE;
@@ -226,7 +227,9 @@ mod tests {
 
     #[test]
     fn the_field_is_a_exp_i_k_w_eff_and_its_step_is_the_largest_neighbour_difference() {
-        let c: Vec<f64> = (0..28).map(|j| 0.05 * ((j * 5 % 11) as f64 - 5.0)).collect();
+        let c: Vec<f64> = (0..28)
+            .map(|j| 0.05 * ((j * 5 % 11) as f64 - 5.0))
+            .collect();
         let w = Wavefront::new(c, 5.0, 550.0).unwrap();
         let p = PupilField::new(&w, 5.0, 600.0, 0.05, 20, 0.13);
         let v = 1.7;
@@ -258,7 +261,10 @@ mod tests {
                 }
             }
         }
-        assert!((step - slow_step).abs() < 1e-9 * slow_step, "{step} vs {slow_step}");
+        assert!(
+            (step - slow_step).abs() < 1e-9 * slow_step,
+            "{step} vs {slow_step}"
+        );
     }
 
     #[test]

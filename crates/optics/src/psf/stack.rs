@@ -20,9 +20,11 @@ use std::sync::Arc;
 
 use crate::eye::Eye;
 use crate::psf::chromatic::RGB_WAVELENGTHS_NM;
-use crate::psf::fourier::{max_slope_mrad, FourierEngine, Layout, WaveOutput, AUTO_MAX_FFT, MAX_FFT};
-use crate::psf::nyquist::NyquistEngine;
+use crate::psf::fourier::{
+    max_slope_mrad, FourierEngine, Layout, WaveOutput, AUTO_MAX_FFT, MAX_FFT,
+};
 use crate::psf::geometric::RaySet;
+use crate::psf::nyquist::NyquistEngine;
 use crate::psf::options::{
     check_range, ComputeError, Grid, Method, MethodUsed, PsfOptions, Resolved, WaveEngine,
     MAX_VERGENCE_D,
