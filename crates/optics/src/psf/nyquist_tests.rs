@@ -1,12 +1,13 @@
 use super::*;
 use crate::psf::fourier::{max_slope_mrad, FourierEngine, Layout, MAX_FFT};
 
-/// The fine-grid reference with `q` samples a pixel (odd), on a period of at least `period`
-/// pixels: its midpoint sums converge to the exact pixel integrals as `q` grows.
+/// The fine-grid reference with `q` samples a pixel (odd) on the same period and pupil
+/// samples as a Nyquist engine of period `period`: its midpoint sums converge to the exact
+/// pixel integrals as `q` grows.
 fn fine_grid(w: &Wavefront, grid: Grid, q: usize, period: usize) -> FourierEngine {
     let lambda = w.wavelength_nm();
     let fine = grid.mrad_per_px() / q as f64;
-    let n = next_smooth(period * q).unwrap();
+    let n = period * q;
     let dx_mm = lambda * 1e-3 / (n as f64 * fine);
     let layout = Layout {
         n,
@@ -163,4 +164,28 @@ fn the_slope_bound_keeps_the_phase_step_under_pi() {
     assert!(out.max_phase_step_rad < std::f64::consts::PI / SLOPE_MARGIN + 0.2);
     let slope = max_slope_mrad(&w, &v);
     assert!(e.layout().period_px as f64 * grid.mrad_per_px() >= 2.0 * SLOPE_MARGIN * slope);
+}
+
+#[test]
+fn the_fine_grid_differences_on_the_presets_are_its_own_midpoint_error() {
+    // The normal eye at 0.5 D in green, where the default fine grid (q = 13) differs most
+    // from the Nyquist engine: its difference shrinks as 1 / q^2 when q grows.
+    let eye = crate::presets::preset("normal").unwrap().eye();
+    let w = eye.wavefront.without_tilt().with_wavelength_nm(549.1).unwrap();
+    let grid = Grid::new(21, 1.25).unwrap();
+    let v = 0.5;
+    let fast = NyquistEngine::new(&w, 549.1, 0.0, grid, &[v], MAX_FFT).unwrap();
+    let nyq = fast.compute(v, false).unwrap().psf;
+    let period = fast.layout().period_px;
+    let errs: Vec<f64> = [13, 39, 117]
+        .iter()
+        .map(|&q| {
+            let slow = fine_grid(&w, grid, q, period).compute(v, false).unwrap().psf;
+            max_diff(&nyq, &slow) / peak(&nyq)
+        })
+        .collect();
+    println!("fine grid q = 13, 39, 117 against Nyquist: {errs:?}");
+    // Tripling q divides a midpoint rule's error by about 9.
+    assert!(errs[0] / errs[1] > 6.0 && errs[1] / errs[2] > 6.0, "{errs:?}");
+    assert!(errs[2] < 1e-4, "{errs:?}");
 }
