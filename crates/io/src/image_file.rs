@@ -32,10 +32,11 @@ use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use raster::{linear_to_srgb, srgb_to_linear, AngularSize};
+use rayon::prelude::*;
 
 use crate::atomic::{write_bytes_atomic, WriteError};
 use crate::image_meta::{check_arcmin, read_angular};
-use crate::npy::{encode_npy_f32, read_npy, NpyDtype};
+use crate::npy::{encode_npy_f32, parse_npy, NpyDtype};
 
 pub use crate::image_meta::ARCMIN_PER_PX_KEY;
 
@@ -214,49 +215,21 @@ pub fn read_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
     }
     let img = decode_dynamic(path)?;
     let (width, height) = (img.width() as usize, img.height() as usize);
-    let float = matches!(
-        img,
-        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
-    );
-    let deep = matches!(
-        img,
-        image::DynamicImage::ImageLuma16(_)
-            | image::DynamicImage::ImageLumaA16(_)
-            | image::DynamicImage::ImageRgb16(_)
-            | image::DynamicImage::ImageRgba16(_)
-    );
-    let mut channels: [Vec<f32>; 3] = std::array::from_fn(|_| Vec::with_capacity(width * height));
-    let encoding = if float {
-        for px in img.to_rgb32f().pixels() {
-            push3(&mut channels, px.0);
+    let n = width * height;
+    let (channels, encoding) = planes_of(&img, n);
+    if encoding == Encoding::Linear {
+        // Integer codes decode through a table of finite, non-negative values; only floats
+        // can hold a value that is not a colour.
+        let bad = (0..n)
+            .into_par_iter()
+            .find_first(|&i| channels.iter().any(|ch| !is_colour(ch[i] as f64)));
+        if let Some(i) = bad {
+            let v = channels
+                .iter()
+                .map(|ch| ch[i])
+                .find(|v| !is_colour(*v as f64));
+            return Err(bad_colour(path, i, width, v.expect("a bad channel")));
         }
-        Encoding::Linear
-    } else if deep {
-        let lut = srgb_decode_table(u16::MAX as u32);
-        for px in img.to_rgb16().pixels() {
-            push3(&mut channels, px.0.map(|v| lut[v as usize]));
-        }
-        Encoding::Srgb
-    } else {
-        let lut = srgb_decode_table(u8::MAX as u32);
-        for px in img.to_rgb8().pixels() {
-            push3(&mut channels, px.0.map(|v| lut[v as usize]));
-        }
-        Encoding::Srgb
-    };
-    if let Some((i, v)) = channels
-        .iter()
-        .flat_map(|ch| ch.iter().enumerate())
-        .find(|(_, v)| !v.is_finite() || **v < 0.0)
-    {
-        return Err(format_err(
-            path,
-            format!(
-                "pixel at row {}, column {} has value {v}: colours must be finite and not negative",
-                i / width,
-                i % width
-            ),
-        ));
     }
     Ok(DecodedImage {
         width,
@@ -264,6 +237,77 @@ pub fn read_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         channels,
         encoding,
         angular: read_angular(path)?,
+    })
+}
+
+/// Whether a linear value is a colour: finite and not negative.
+fn is_colour(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
+}
+
+fn bad_colour(path: &Path, i: usize, width: usize, v: impl std::fmt::Display) -> ImageFileError {
+    format_err(
+        path,
+        format!(
+            "pixel at row {}, column {} has value {v}: colours must be finite and not negative",
+            i / width,
+            i % width
+        ),
+    )
+}
+
+/// The linear R, G, B planes of `img` (`n` pixels), and how its file stored them. The common
+/// layouts are read from the decoder's buffer as they are, which saves a converted copy of
+/// the whole picture; other ones go through the `image` crate's conversion.
+fn planes_of(img: &image::DynamicImage, n: usize) -> ([Vec<f32>; 3], Encoding) {
+    use image::DynamicImage as D;
+    let lut8 = || srgb_decode_table(u8::MAX as u32);
+    let lut16 = || srgb_decode_table(u16::MAX as u32);
+    let srgb = Encoding::Srgb;
+    match img {
+        D::ImageRgb8(b) => (deinterleave(b, 3, false, n, code8(&lut8())), srgb),
+        D::ImageRgba8(b) => (deinterleave(b, 4, false, n, code8(&lut8())), srgb),
+        D::ImageLuma8(b) => (deinterleave(b, 1, true, n, code8(&lut8())), srgb),
+        D::ImageLumaA8(b) => (deinterleave(b, 2, true, n, code8(&lut8())), srgb),
+        D::ImageRgb16(b) => (deinterleave(b, 3, false, n, code16(&lut16())), srgb),
+        D::ImageRgba16(b) => (deinterleave(b, 4, false, n, code16(&lut16())), srgb),
+        D::ImageLuma16(b) => (deinterleave(b, 1, true, n, code16(&lut16())), srgb),
+        D::ImageLumaA16(b) => (deinterleave(b, 2, true, n, code16(&lut16())), srgb),
+        D::ImageRgb32F(b) => (deinterleave(b, 3, false, n, |v| v), Encoding::Linear),
+        D::ImageRgba32F(b) => (deinterleave(b, 4, false, n, |v| v), Encoding::Linear),
+        // Layouts the image crate may add: its own conversion, as before.
+        other => {
+            let b = other.to_rgb16();
+            (deinterleave(&b, 3, false, n, code16(&lut16())), srgb)
+        }
+    }
+}
+
+fn code8(lut: &[f32]) -> impl Fn(u8) -> f32 + Sync + '_ {
+    move |v| lut[v as usize]
+}
+
+fn code16(lut: &[f32]) -> impl Fn(u16) -> f32 + Sync + '_ {
+    move |v| lut[v as usize]
+}
+
+/// Three planes from `n` pixels of `stride` interleaved samples: R, G, B from the first three,
+/// or the first (grey) for all three; an alpha sample is dropped.
+fn deinterleave<T: Copy + Sync>(
+    samples: &[T],
+    stride: usize,
+    grey: bool,
+    n: usize,
+    f: impl Fn(T) -> f32 + Sync,
+) -> [Vec<f32>; 3] {
+    std::array::from_fn(|c| {
+        let offset = if grey { 0 } else { c };
+        let mut plane = Vec::with_capacity(n);
+        samples[..n * stride]
+            .par_chunks_exact(stride)
+            .map(|px| f(px[offset]))
+            .collect_into_vec(&mut plane);
+        plane
     })
 }
 
@@ -275,14 +319,12 @@ fn srgb_decode_table(max_code: u32) -> Vec<f32> {
         .collect()
 }
 
-fn push3(channels: &mut [Vec<f32>; 3], rgb: [f32; 3]) {
-    for (ch, v) in channels.iter_mut().zip(rgb) {
-        ch.push(v);
-    }
-}
-
 fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
-    let arr = read_npy(path).map_err(|e| format_err(path, strip_path(path, e.to_string())))?;
+    let bytes = std::fs::read(path).map_err(|source| ImageFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let arr = parse_npy(&bytes).map_err(|what| format_err(path, what))?;
     let (height, width, nc) = match arr.shape.as_slice() {
         [h, w] => (*h, *w, 1),
         [h, w, 3] => (*h, *w, 3),
@@ -294,6 +336,17 @@ fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         }
     };
     check_size(path, width as u64, height as u64)?;
+    let n = width * height;
+    // Where channel `c` of pixel `p` is stored; a grey array gives its one value to all three.
+    let at = |p: usize, c: usize| {
+        let c = c.min(nc - 1);
+        if arr.fortran {
+            // First index fastest: row, then column, then channel.
+            p / width + (p % width) * height + c * n
+        } else {
+            p * nc + c
+        }
+    };
     // Integer arrays are sRGB code values, decoded by the tables PNG uses so that the same
     // codes give the same light; the dtype bounds the codes, so the look-up cannot miss.
     let (lut, encoding) = match arr.dtype {
@@ -301,27 +354,31 @@ fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         NpyDtype::U2 => (Some(srgb_decode_table(u16::MAX as u32)), Encoding::Srgb),
         NpyDtype::F4 | NpyDtype::F8 => (None, Encoding::Linear),
     };
-    let mut channels: [Vec<f32>; 3] = std::array::from_fn(|_| Vec::with_capacity(width * height));
-    for (i, px) in arr.data.chunks(nc).enumerate() {
-        for (c, ch) in channels.iter_mut().enumerate() {
-            let v = px[c.min(nc - 1)];
-            if let Some(lut) = &lut {
-                ch.push(lut[v as usize]);
-                continue;
-            }
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format_err(
-                    path,
-                    format!(
-                        "pixel at row {}, column {} has value {v}: colours must be finite and not negative",
-                        i / width,
-                        i % width
-                    ),
-                ));
-            }
-            ch.push(v as f32);
+    if lut.is_none() {
+        // Checked on the stored value: a float64 beyond f32's range is refused, not made
+        // infinite.
+        let bad = (0..n)
+            .into_par_iter()
+            .find_first(|&p| (0..3).any(|c| !is_colour(arr.get(at(p, c)))));
+        if let Some(p) = bad {
+            let v = (0..3).map(|c| arr.get(at(p, c))).find(|v| !is_colour(*v));
+            return Err(bad_colour(path, p, width, v.expect("a bad channel")));
         }
     }
+    let channels: [Vec<f32>; 3] = std::array::from_fn(|c| {
+        let mut plane = Vec::with_capacity(n);
+        (0..n)
+            .into_par_iter()
+            .map(|p| {
+                let v = arr.get(at(p, c));
+                match &lut {
+                    Some(lut) => lut[v as usize],
+                    None => v as f32,
+                }
+            })
+            .collect_into_vec(&mut plane);
+        plane
+    });
     Ok(DecodedImage {
         width,
         height,
@@ -329,12 +386,6 @@ fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
         encoding,
         angular: None,
     })
-}
-
-/// An error message without the path prefix that [`ImageFileError`] adds again.
-pub(crate) fn strip_path(path: &Path, msg: String) -> String {
-    let prefix = format!("{}: ", path.display());
-    msg.strip_prefix(&prefix).map(str::to_owned).unwrap_or(msg)
 }
 
 /// PNG sample depth.
@@ -373,6 +424,41 @@ impl OutputKind {
 /// First code point beyond Latin-1 (ISO 8859-1), the character set of PNG `tEXt` chunks.
 const LATIN1_END: u32 = 0x100;
 
+/// PNG compression of every picture vsi writes. The default (zlib level 6) spent about 1 s of
+/// one core on a 1080p render, as long as reading and writing everything else together; the
+/// `fdeflate` encoder this selects runs many times faster for files a few tens of percent
+/// larger, which the user pays for once on disk and never in waiting.
+const PNG_COMPRESSION: png::Compression = png::Compression::Fast;
+
+/// The interleaved sRGB samples of a PNG's image data (big-endian at 16 bits), row-major.
+/// Rows are converted in parallel: the transfer function's `powf` is most of the cost.
+fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<u8> {
+    let bytes_per_sample = match depth {
+        PngDepth::Eight => 1,
+        PngDepth::Sixteen => 2,
+    };
+    let row_bytes = 3 * width * bytes_per_sample;
+    let n = channels[0].len();
+    let mut data = vec![0u8; 3 * n * bytes_per_sample];
+    data.par_chunks_mut(row_bytes)
+        .enumerate()
+        .for_each(|(row, out)| {
+            let start = row * width;
+            let px = out.chunks_exact_mut(3 * bytes_per_sample);
+            for (i, px) in (start..start + width).zip(px) {
+                for (c, sample) in px.chunks_exact_mut(bytes_per_sample).enumerate() {
+                    let e = linear_to_srgb(channels[c][i]);
+                    match depth {
+                        PngDepth::Eight => sample[0] = (e * u8::MAX as f32).round() as u8,
+                        PngDepth::Sixteen => sample
+                            .copy_from_slice(&((e * u16::MAX as f32).round() as u16).to_be_bytes()),
+                    }
+                }
+            }
+        });
+    data
+}
+
 /// Encodes planar linear RGB as an sRGB PNG with the given text chunks (keyword, text).
 pub fn encode_png(
     width: usize,
@@ -384,6 +470,7 @@ pub fn encode_png(
     let mut bytes = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
+        enc.set_compression(PNG_COMPRESSION);
         enc.set_color(png::ColorType::Rgb);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         enc.set_depth(match depth {
@@ -402,18 +489,7 @@ pub fn encode_png(
             .map_err(|e| e.to_string())?;
         }
         let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        let n = width * height;
-        let data: Vec<u8> = match depth {
-            PngDepth::Eight => (0..n)
-                .flat_map(|i| {
-                    [0, 1, 2].map(|c| (linear_to_srgb(channels[c][i]) * 255.0).round() as u8)
-                })
-                .collect(),
-            PngDepth::Sixteen => (0..n)
-                .flat_map(|i| [0, 1, 2].map(|c| channels[c][i]))
-                .flat_map(|v| ((linear_to_srgb(v) * 65535.0).round() as u16).to_be_bytes())
-                .collect(),
-        };
+        let data = srgb_samples(width, channels, depth);
         writer.write_image_data(&data).map_err(|e| e.to_string())?;
         writer.finish().map_err(|e| e.to_string())?;
     }
@@ -447,13 +523,28 @@ pub fn write_image_with(
     depth: PngDepth,
     meta: &ImageMeta,
 ) -> Result<(), ImageFileError> {
+    let bytes = encode_image(path, width, height, channels, depth, meta)?;
+    write_bytes_atomic(path, &bytes)?;
+    Ok(())
+}
+
+/// The bytes [`write_image_with`] writes to `path` (whose extension chooses the format), for a
+/// caller that wants the encoding done, and timed, before it writes anything.
+pub fn encode_image(
+    path: &Path,
+    width: usize,
+    height: usize,
+    channels: &[Vec<f32>; 3],
+    depth: PngDepth,
+    meta: &ImageMeta,
+) -> Result<Vec<u8>, ImageFileError> {
     let kind = OutputKind::from_path(path)
         .ok_or_else(|| format_err(path, "output must end in .png, .exr or .npy"))?;
     if let Some(a) = meta.arcmin_per_px {
         // Refused before writing, so that a value no reader would accept never reaches a file.
         check_arcmin(path, a)?;
     }
-    let bytes = match kind {
+    Ok(match kind {
         OutputKind::Png => {
             // The field wins over a chunk of the same keyword in `text`, so a file never
             // holds two answers.
@@ -470,16 +561,16 @@ pub fn write_image_with(
             encode_png(width, height, channels, depth, &text).map_err(|e| format_err(path, e))?
         }
         OutputKind::Npy => {
-            let interleaved: Vec<f32> = (0..width * height)
-                .flat_map(|i| [0, 1, 2].map(|c| channels[c][i]))
-                .collect();
+            let mut interleaved = vec![0.0f32; 3 * width * height];
+            interleaved
+                .par_chunks_mut(3)
+                .enumerate()
+                .for_each(|(i, px)| px.copy_from_slice(&[0, 1, 2].map(|c| channels[c][i])));
             encode_npy_f32(&[height, width, 3], &interleaved)
         }
         OutputKind::Exr => encode_exr(width, height, channels, meta.arcmin_per_px)
             .map_err(|e| format_err(path, e.to_string()))?,
-    };
-    write_bytes_atomic(path, &bytes)?;
-    Ok(())
+    })
 }
 
 /// Encodes planar linear RGB as a 32-bit float OpenEXR file, with the arcmin per pixel as a

@@ -8,6 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use crate::atomic::{write_bytes_atomic, WriteError};
 
 const MAGIC: &[u8] = b"\x93NUMPY";
@@ -102,8 +104,32 @@ pub fn read_npy(path: &Path) -> Result<NpyArray, NpyError> {
     })
 }
 
-/// Decodes the bytes of a `.npy` file; the error says what is wrong with them.
-pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, String> {
+/// A `.npy` file's checked header and its data bytes, not yet decoded: for readers that turn
+/// the elements straight into their own type, without the `f64` copy of the whole array that
+/// [`decode_npy`] makes (a 12-megapixel `float32` image would pass through 288 MB of it).
+#[derive(Debug, Clone)]
+pub struct NpyView<'a> {
+    /// Dimensions, outermost first.
+    pub shape: Vec<usize>,
+    /// The stored element type.
+    pub dtype: NpyDtype,
+    /// Whether the elements are stored first index fastest (see [`NpyView::get`]).
+    pub fortran: bool,
+    big_endian: bool,
+    body: &'a [u8],
+}
+
+impl NpyView<'_> {
+    /// Element `i` in storage order: C order (last index fastest) unless [`NpyView::fortran`].
+    /// `i` must be below the shape's product, which the data was checked to hold.
+    pub fn get(&self, i: usize) -> f64 {
+        let size = self.dtype.size();
+        decode_element(&self.body[i * size..][..size], self.dtype, self.big_endian)
+    }
+}
+
+/// Checks the header of a `.npy` file and that its data is the size the header says.
+pub fn parse_npy(bytes: &[u8]) -> Result<NpyView<'_>, String> {
     if bytes.len() < MAGIC.len() + 4 || &bytes[..MAGIC.len()] != MAGIC {
         return Err("not a .npy file (missing the \\x93NUMPY magic)".into());
     }
@@ -141,18 +167,34 @@ pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, String> {
             body.len()
         ));
     }
-    let mut data: Vec<f64> = body
-        .chunks_exact(element.size())
-        .map(|c| decode_element(c, element, big_endian))
+    Ok(NpyView {
+        shape,
+        dtype: element,
+        fortran,
+        big_endian,
+        body,
+    })
+}
+
+/// Decodes the bytes of a `.npy` file; the error says what is wrong with them.
+pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, String> {
+    let view = parse_npy(bytes)?;
+    let size = view.dtype.size();
+    // Element by element is most of the time of reading a large array; the elements are
+    // independent.
+    let mut data: Vec<f64> = view
+        .body
+        .par_chunks_exact(size)
+        .map(|c| decode_element(c, view.dtype, view.big_endian))
         .collect();
-    if fortran && shape.len() > 1 {
-        data = fortran_to_c(&data, &shape);
+    if view.fortran && view.shape.len() > 1 {
+        data = fortran_to_c(&data, &view.shape);
     }
     Ok(NpyArray {
-        shape,
+        shape: view.shape,
         data,
-        integer: element.is_integer(),
-        dtype: element,
+        integer: view.dtype.is_integer(),
+        dtype: view.dtype,
     })
 }
 
