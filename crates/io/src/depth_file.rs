@@ -12,6 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use raster::DepthMap;
+use rayon::prelude::*;
 
 use crate::image_file::{
     check_size, decode_dynamic, decode_dynamic_bytes, ImageFileError, MAX_PIXELS,
@@ -230,42 +231,36 @@ fn to_diopters(path: &Path, raw: Raw, opts: &DepthOptions) -> Result<DepthRead, 
             expected,
         });
     }
-    let bad = |i: usize, value: f64, why| DepthFileError::BadValue {
-        path: path.to_path_buf(),
-        row: i / raw.width,
-        col: i % raw.width,
-        value,
-        why,
-    };
-    let mut diopters = Vec::with_capacity(raw.values.len());
-    let mut valid = Vec::with_capacity(raw.values.len());
-    for (i, &v) in raw.values.iter().enumerate() {
-        let hole = if raw.integer { v == 0.0 } else { v.is_nan() };
-        if hole {
-            diopters.push(0.0f32);
-            valid.push(false);
-            continue;
-        }
-        if v < 0.0 {
-            return Err(bad(i, v, "depth must not be negative"));
-        }
-        let s = v * opts.scale;
-        let d = match opts.unit {
-            DepthUnit::Diopters if s.is_infinite() => {
-                return Err(bad(i, v, "infinite diopters is a point at the eye"))
+    let n = raw.values.len();
+    let mut diopters = vec![0.0f32; n];
+    let mut valid = vec![false; n];
+    // Pieces convert in parallel; the first bad value in row-major order is the one named,
+    // as a pixel-by-pixel pass would name it.
+    let first_bad = diopters
+        .par_chunks_mut(CHUNK_PX)
+        .zip(valid.par_chunks_mut(CHUNK_PX))
+        .zip(raw.values.par_chunks(CHUNK_PX))
+        .enumerate()
+        .find_map_first(|(k, ((d, ok), values))| {
+            for (j, &v) in values.iter().enumerate() {
+                match diopters_of(v, raw.integer, opts) {
+                    Ok(Some(x)) => (d[j], ok[j]) = (x, true),
+                    Ok(None) => {}
+                    Err(why) => return Some((k * CHUNK_PX + j, v, why)),
+                }
             }
-            DepthUnit::Diopters => s,
-            _ if s == 0.0 => return Err(bad(i, v, "a distance of 0 is at the eye")),
-            DepthUnit::Meters => 1.0 / s,
-            DepthUnit::Millimeters => 1000.0 / s,
-        };
-        if !d.is_finite() || d as f32 == f32::INFINITY {
-            return Err(bad(i, v, "distance too small to represent in diopters"));
-        }
-        diopters.push(d as f32);
-        valid.push(true);
+            None
+        });
+    if let Some((i, value, why)) = first_bad {
+        return Err(DepthFileError::BadValue {
+            path: path.to_path_buf(),
+            row: i / raw.width,
+            col: i % raw.width,
+            value,
+            why,
+        });
     }
-    let holes = valid.iter().filter(|v| !**v).count();
+    let holes = valid.par_iter().filter(|v| !**v).count();
     if holes > 0 && !opts.fill_holes {
         let first = valid.iter().position(|v| !*v).expect("holes > 0");
         return Err(DepthFileError::Holes {
@@ -290,11 +285,42 @@ fn to_diopters(path: &Path, raw: Raw, opts: &DepthOptions) -> Result<DepthRead, 
     })
 }
 
+/// Pixels in one parallel piece of the conversion to diopters: enough that handing pieces
+/// out costs nothing next to converting them.
+const CHUNK_PX: usize = 1 << 14;
+
+/// One stored value in diopters: `None` for a hole, or why the value is refused.
+fn diopters_of(v: f64, integer: bool, opts: &DepthOptions) -> Result<Option<f32>, &'static str> {
+    let hole = if integer { v == 0.0 } else { v.is_nan() };
+    if hole {
+        return Ok(None);
+    }
+    if v < 0.0 {
+        return Err("depth must not be negative");
+    }
+    let s = v * opts.scale;
+    let d = match opts.unit {
+        DepthUnit::Diopters if s.is_infinite() => {
+            return Err("infinite diopters is a point at the eye")
+        }
+        DepthUnit::Diopters => s,
+        _ if s == 0.0 => return Err("a distance of 0 is at the eye"),
+        DepthUnit::Meters => 1.0 / s,
+        DepthUnit::Millimeters => 1000.0 / s,
+    };
+    if !d.is_finite() || d as f32 == f32::INFINITY {
+        return Err("distance too small to represent in diopters");
+    }
+    Ok(Some(d as f32))
+}
+
 fn image_raw(path: &Path, img: image::DynamicImage) -> Result<Raw, DepthFileError> {
     let (width, height) = (img.width() as usize, img.height() as usize);
     let (values, integer) = match &img {
-        image::DynamicImage::ImageLuma16(b) => (b.pixels().map(|p| p.0[0] as f64).collect(), true),
-        image::DynamicImage::ImageLumaA16(b) => (b.pixels().map(|p| p.0[0] as f64).collect(), true),
+        image::DynamicImage::ImageLuma16(b) => (b.par_iter().map(|&v| v as f64).collect(), true),
+        image::DynamicImage::ImageLumaA16(b) => {
+            (b.par_chunks_exact(2).map(|px| px[0] as f64).collect(), true)
+        }
         image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_) => (
             img.to_rgb32f().pixels().map(|p| p.0[0] as f64).collect(),
             false,
@@ -561,7 +587,7 @@ fn pfm_raw(path: &Path, bytes: &[u8]) -> Result<Raw, DepthFileError> {
     Ok(Raw {
         width: pfm.width,
         height: pfm.height,
-        values: pfm.values.into_iter().map(f64::from).collect(),
+        values: pfm.values.par_iter().map(|&v| f64::from(v)).collect(),
         integer: false,
     })
 }
