@@ -4,15 +4,16 @@
 //! before the image is decoded, so a bad flag fails at once.
 
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use optics::psf::options::MAX_VERGENCE_D;
 use optics::psf::Method;
 use raster::AngularSize;
-use render::{DepthMap, LinearImage, Simulation, Simulator};
+use render::{DepthMap, LinearImage, Simulator};
 use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
-use vsi_io::image_file::{read_image, write_image_with, ImageMeta, OutputKind, PngDepth};
+use vsi_io::image_file::{encode_image, read_image, ImageMeta, OutputKind, PngDepth};
 
 use super::report::{EyeReport, Report};
 use super::sim_args::{flag_error, SimArgs};
@@ -236,7 +237,9 @@ fn angular_size(args: &RenderArgs) -> Result<Option<AngularSize>> {
 /// Runs `vsi render`.
 pub fn run(args: &RenderArgs) -> Result<()> {
     let plan = Plan::new(args)?;
+    let reading = Instant::now();
     let decoded = read_image(&args.image)?;
+    let seconds_read_image = reading.elapsed().as_secs_f64();
     let (w, h) = (decoded.width, decoded.height);
     let angular = match plan.angular.or(decoded.angular) {
         Some(a) => a,
@@ -270,10 +273,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     args.sim.check_memory(w, h, plan.simulators.len())?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
+    let reading = Instant::now();
     let depth = read_scene_depth(args, plan.depth_unit, w, h)?;
+    let seconds_read_depth = reading.elapsed().as_secs_f64();
 
     let mut outputs = Vec::new();
-    let mut sims: Vec<Simulation> = Vec::new();
+    let mut eyes = Vec::new();
     for (i, sim) in plan.simulators.iter().enumerate() {
         let label = if plan.simulators.len() > 1 {
             format!("{}: ", plan.labels[i])
@@ -284,8 +289,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         let out = sim.render(&image, &depth, &bar).map_err(flag_error);
         bar.finish();
         let out = out.with_context(|| format!("eye {:?}", sim.optics().eye))?;
-        outputs.push(out.image.clone());
-        sims.push(out);
+        // The report is taken first so that the picture can move out, not be copied: at
+        // 12 megapixels a copy is 144 MB more at the peak.
+        eyes.push(EyeReport::new(sim, &out, &plan.labels[i]));
+        outputs.push(out.image);
     }
     let result = if outputs.len() == 2 {
         render::label::labelled_row(
@@ -298,7 +305,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     } else {
         outputs.pop().expect("one render")
     };
-    let report = Report {
+    let mut report = Report {
         vsi_version: env!("CARGO_PKG_VERSION"),
         image: args.image.display().to_string(),
         depth: match (&args.depth, args.distance_m) {
@@ -315,15 +322,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         height: h,
         arcmin_per_px: arcmin,
         fov_deg: AngularSize::fov_deg_of(arcmin, w),
-        eyes: plan
-            .simulators
-            .iter()
-            .zip(&sims)
-            .zip(&plan.labels)
-            .map(|((s, r), l)| EyeReport::new(s, r, l))
-            .collect(),
+        eyes,
+        seconds_read_image,
+        seconds_read_depth,
+        seconds_encode: None,
     };
-    write_outputs(args, &plan, &result, &report)?;
+    write_outputs(args, &plan, &result, &mut report)?;
     if !args.quiet {
         println!("{}", report.summary(&args.output));
     }
@@ -388,8 +392,17 @@ fn read_scene_depth(args: &RenderArgs, unit: DepthUnit, w: usize, h: usize) -> R
     Ok(d)
 }
 
-fn write_outputs(args: &RenderArgs, plan: &Plan, img: &LinearImage, report: &Report) -> Result<()> {
-    let json = serde_json::to_string_pretty(report).map_err(|e| Failure(e.to_string()))?;
+/// Encodes the picture, then stages the sidecar and the picture and commits both; the sidecar
+/// so can say how long the encoding took, which the copy of the settings inside a PNG, made
+/// before it, cannot.
+fn write_outputs(
+    args: &RenderArgs,
+    plan: &Plan,
+    img: &LinearImage,
+    report: &mut Report,
+) -> Result<()> {
+    let to_json = |r: &Report| serde_json::to_string_pretty(r).map_err(|e| Failure(e.to_string()));
+    let json = to_json(report)?;
     let text: Vec<(String, String)> = if plan.kind == OutputKind::Png {
         let mut t = vec![
             (
@@ -412,10 +425,8 @@ fn write_outputs(args: &RenderArgs, plan: &Plan, img: &LinearImage, report: &Rep
     // The sidecar is staged first and both are committed together: an image never stands
     // without its settings, and a failure leaves older files of these names as they were.
     let failure = |e: &dyn std::fmt::Display| anyhow::Error::new(Failure(e.to_string()));
-    let tx = vsi_io::atomic::begin();
-    vsi_io::write_bytes_atomic(&sidecar_path(&args.output), json.as_bytes())
-        .map_err(|e| failure(&e))?;
-    write_image_with(
+    let encoding = Instant::now();
+    let bytes = encode_image(
         &args.output,
         img.width(),
         img.height(),
@@ -424,6 +435,12 @@ fn write_outputs(args: &RenderArgs, plan: &Plan, img: &LinearImage, report: &Rep
         &meta,
     )
     .map_err(|e| failure(&e))?;
+    report.seconds_encode = Some(encoding.elapsed().as_secs_f64());
+    let json = to_json(report)?;
+    let tx = vsi_io::atomic::begin();
+    vsi_io::write_bytes_atomic(&sidecar_path(&args.output), json.as_bytes())
+        .map_err(|e| failure(&e))?;
+    vsi_io::write_bytes_atomic(&args.output, &bytes).map_err(|e| failure(&e))?;
     tx.commit().map_err(|e| failure(&e))
 }
 

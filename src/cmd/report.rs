@@ -123,6 +123,15 @@ pub struct Report {
     pub arcmin_per_px: f64,
     pub fov_deg: f64,
     pub eyes: Vec<EyeReport>,
+    /// Seconds spent reading and decoding the picture.
+    pub seconds_read_image: f64,
+    /// Seconds spent reading the depth map and turning it into diopters (or making a flat
+    /// one).
+    pub seconds_read_depth: f64,
+    /// Seconds spent encoding the output picture; absent from the copy of these settings
+    /// inside a PNG, which is made before the encoding.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seconds_encode: Option<f64>,
 }
 
 impl Report {
