@@ -54,7 +54,10 @@ fn nyquist_psfs_equal_the_fine_grid_psfs_on_every_preset() {
                 worst = worst.max(diff);
                 assert!(diff < AGREEMENT, "{name} at {d} D, channel {c}: {diff:.2e}");
                 let lost = (a.energy_outside_window() - b.energy_outside_window()).abs();
-                assert!(lost < 1e-3, "{name} at {d} D: light outside differs by {lost}");
+                assert!(
+                    lost < 1e-3,
+                    "{name} at {d} D: light outside differs by {lost}"
+                );
             }
         }
     }

@@ -171,7 +171,11 @@ fn the_fine_grid_differences_on_the_presets_are_its_own_midpoint_error() {
     // The normal eye at 0.5 D in green, where the default fine grid (q = 13) differs most
     // from the Nyquist engine: its difference shrinks as 1 / q^2 when q grows.
     let eye = crate::presets::preset("normal").unwrap().eye();
-    let w = eye.wavefront.without_tilt().with_wavelength_nm(549.1).unwrap();
+    let w = eye
+        .wavefront
+        .without_tilt()
+        .with_wavelength_nm(549.1)
+        .unwrap();
     let grid = Grid::new(21, 1.25).unwrap();
     let v = 0.5;
     let fast = NyquistEngine::new(&w, 549.1, 0.0, grid, &[v], MAX_FFT).unwrap();
@@ -180,12 +184,18 @@ fn the_fine_grid_differences_on_the_presets_are_its_own_midpoint_error() {
     let errs: Vec<f64> = [13, 39, 117]
         .iter()
         .map(|&q| {
-            let slow = fine_grid(&w, grid, q, period).compute(v, false).unwrap().psf;
+            let slow = fine_grid(&w, grid, q, period)
+                .compute(v, false)
+                .unwrap()
+                .psf;
             max_diff(&nyq, &slow) / peak(&nyq)
         })
         .collect();
     println!("fine grid q = 13, 39, 117 against Nyquist: {errs:?}");
     // Tripling q divides a midpoint rule's error by about 9.
-    assert!(errs[0] / errs[1] > 6.0 && errs[1] / errs[2] > 6.0, "{errs:?}");
+    assert!(
+        errs[0] / errs[1] > 6.0 && errs[1] / errs[2] > 6.0,
+        "{errs:?}"
+    );
     assert!(errs[2] < 1e-4, "{errs:?}");
 }
