@@ -7,18 +7,19 @@
 //! image orientation (a PSF: the perceived image of a point). Nothing wraps and nothing is
 //! assumed beyond the field, so both methods give the same numbers up to rounding.
 //!
-//! The FFT method pads to 7-smooth lengths, keeps its plans in cached planners, and computes
+//! The FFT method ([`crate::fft`]) pads to 7-smooth lengths, keeps its plans in cached planners, and computes
 //! each field's spectrum once however many kernels it is convolved with (three RGB PSFs).
 //! [`Convolver::convolve_sum`] adds several convolutions into one output; the FFT method adds
 //! their products in the frequency domain, so each output costs one inverse transform however
 //! many terms it has (a depth layer blurred by two planes' PSFs).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::num_complex::Complex32;
-use rustfft::{Fft, FftPlanner};
+use realfft::RealFftPlanner;
+use rustfft::FftPlanner;
+
+use crate::fft::Plans;
 
 /// A convolution kernel: `(2r+1) x (2r+1)` row-major samples in image orientation, centred on
 /// `(r, r)`. Not renormalised: it is used as given.
@@ -139,22 +140,6 @@ impl std::fmt::Debug for Convolver {
     }
 }
 
-/// The plans for one padded size.
-struct Plans {
-    wf: usize,
-    hf: usize,
-    r2c: Arc<dyn RealToComplex<f32>>,
-    c2r: Arc<dyn ComplexToReal<f32>>,
-    fwd: Arc<dyn Fft<f32>>,
-    inv: Arc<dyn Fft<f32>>,
-}
-
-impl Plans {
-    fn cols(&self) -> usize {
-        self.wf / 2 + 1
-    }
-}
-
 impl Convolver {
     /// A convolver that uses `method` (normally [`Method::Auto`]).
     pub fn new(method: Method) -> Convolver {
@@ -185,7 +170,8 @@ impl Convolver {
 
     /// Like [`Convolver::convolve_valid`], but each output is the sum of the convolutions of
     /// its terms, `(field, kernel)` pairs: `out[i]` is the sum over `(f, k)` in `outputs[i]`
-    /// of `fields[f]` convolved with `kernels[k]`. An output with no terms is zero.
+    /// of `fields[f]` convolved with `kernels[k]`. An output with no terms is zero; a field no
+    /// term names may be empty.
     ///
     /// # Panics
     /// As [`Convolver::convolve_valid`], and if a term names a field or kernel not given.
@@ -202,12 +188,20 @@ impl Convolver {
             kernels.iter().all(|k| k.radius() == r),
             "kernel radii differ"
         );
-        assert!(fields.iter().all(|f| f.len() == w * h), "field length");
+
         assert!(
             w > 2 * r && h > 2 * r,
             "field {w}x{h} smaller than kernel radius {r}"
         );
         let usage = Usage::of(fields.len(), kernels.len(), outputs);
+        // Fields no term names may be left empty.
+        assert!(
+            fields
+                .iter()
+                .zip(&usage.fields)
+                .all(|(f, &used)| !used || f.len() == w * h),
+            "field length"
+        );
         let method = match self.method {
             Method::Auto => choose(w, h, r, &usage),
             m => m,
@@ -255,56 +249,17 @@ impl Convolver {
         outputs: &[Vec<(usize, usize)>],
         usage: &Usage,
     ) -> Vec<Vec<f32>> {
-        let r = kernels.first().map_or(0, |k| k.radius());
         let p = self.plans(smooth_len(w, true), smooth_len(h, false));
-        let spectrum_of_field = |f: usize| {
-            let rows: Vec<(usize, &[f32])> =
-                (0..h).map(|y| (y, &fields[f][y * w..][..w])).collect();
-            forward(&p, &rows)
-        };
-        let field_spectra: Vec<Option<Vec<Complex32>>> = (0..fields.len())
-            .map(|f| usage.fields[f].then(|| spectrum_of_field(f)))
-            .collect();
-        let kernel_spectra: Vec<Option<Vec<Complex32>>> = (0..kernels.len())
-            .map(|k| usage.kernels[k].then(|| kernel_spectrum(&p, kernels[k])))
-            .collect();
-        let scale = 1.0 / (p.wf * p.hf) as f32;
-        let n = p.cols() * p.hf;
-        outputs
-            .iter()
-            .map(|terms| {
-                let spectra: Vec<(&[Complex32], &[Complex32])> = terms
-                    .iter()
-                    .map(|&(f, k)| {
-                        (
-                            field_spectra[f].as_deref().expect("computed above"),
-                            kernel_spectra[k].as_deref().expect("computed above"),
-                        )
-                    })
-                    .collect();
-                // The products summed (and scaled once) here: one inverse transform per output.
-                let mut prod = vec![Complex32::default(); n];
-                prod.par_chunks_mut(PRODUCT_CHUNK)
-                    .enumerate()
-                    .for_each(|(ci, chunk)| {
-                        let at = ci * PRODUCT_CHUNK;
-                        for (fs, ks) in &spectra {
-                            let (fs, ks) = (&fs[at..][..chunk.len()], &ks[at..][..chunk.len()]);
-                            for ((o, a), b) in chunk.iter_mut().zip(fs).zip(ks) {
-                                *o += a * b;
-                            }
-                        }
-                        chunk.iter_mut().for_each(|o| *o *= scale);
-                    });
-                inverse_valid(&p, &mut prod, r..h - r, r..w - r)
-            })
-            .collect()
+        crate::fft::convolve_sum(
+            &p,
+            (w, h),
+            fields,
+            kernels,
+            outputs,
+            (&usage.fields, &usage.kernels),
+        )
     }
 }
-
-/// Spectrum samples per parallel task when multiplying spectra (large enough to amortise a
-/// task, small enough to share among threads).
-const PRODUCT_CHUNK: usize = 1 << 14;
 
 /// Which fields and kernels a set of summed outputs uses, and how many terms it has.
 struct Usage {
@@ -365,104 +320,6 @@ pub(crate) fn zeroed(n: usize) -> Vec<f32> {
     let mut v = Vec::with_capacity(n);
     v.resize(n, 0.0);
     v
-}
-
-/// Spectrum of real rows placed at the given row indices of an `hf x wf` zero array, stored
-/// column-major: `wf/2 + 1` columns of `hf` complex values.
-fn forward(p: &Plans, rows: &[(usize, &[f32])]) -> Vec<Complex32> {
-    let c = p.cols();
-    let mut rowspec = vec![Complex32::default(); rows.len() * c];
-    rowspec
-        .par_chunks_mut(c)
-        .zip(rows.par_iter())
-        .for_each_init(
-            || (vec![0.0f32; p.wf], p.r2c.make_scratch_vec()),
-            |(buf, scratch), (out, (_, src))| {
-                buf[..src.len()].copy_from_slice(src);
-                buf[src.len()..].fill(0.0);
-                p.r2c
-                    .process_with_scratch(buf, out, scratch)
-                    .expect("buffer sizes match the plan");
-            },
-        );
-    let mut tmp = vec![Complex32::default(); rows.len() * c];
-    transpose::transpose(&rowspec, &mut tmp, c, rows.len());
-    drop(rowspec);
-    let mut spec = vec![Complex32::default(); c * p.hf];
-    spec.par_chunks_mut(p.hf)
-        .zip(tmp.par_chunks(rows.len()))
-        .for_each_init(
-            || vec![Complex32::default(); p.fwd.get_inplace_scratch_len()],
-            |scratch, (col, src)| {
-                for (i, (target, _)) in rows.iter().enumerate() {
-                    col[*target] = src[i];
-                }
-                p.fwd.process_with_scratch(col, scratch);
-            },
-        );
-    spec
-}
-
-/// Spectrum of a kernel wrapped so that its centre sits at index `(0, 0)`.
-fn kernel_spectrum(p: &Plans, k: &Kernel) -> Vec<Complex32> {
-    let (r, s) = (k.radius(), k.size());
-    let wrapped: Vec<Vec<f32>> = (0..s)
-        .map(|row| {
-            let mut line = vec![0.0f32; p.wf];
-            for col in 0..s {
-                line[(col + p.wf - r) % p.wf] += k.data()[row * s + col];
-            }
-            line
-        })
-        .collect();
-    let rows: Vec<(usize, &[f32])> = wrapped
-        .iter()
-        .enumerate()
-        .map(|(row, line)| ((row + p.hf - r) % p.hf, line.as_slice()))
-        .collect();
-    forward(p, &rows)
-}
-
-/// Inverse transform of a column-major spectrum (consumed as scratch), returning the rows and
-/// columns asked for, row-major.
-fn inverse_valid(
-    p: &Plans,
-    spec: &mut [Complex32],
-    rows: std::ops::Range<usize>,
-    cols: std::ops::Range<usize>,
-) -> Vec<f32> {
-    let c = p.cols();
-    spec.par_chunks_mut(p.hf).for_each_init(
-        || vec![Complex32::default(); p.inv.get_inplace_scratch_len()],
-        |scratch, col| p.inv.process_with_scratch(col, scratch),
-    );
-    let mut tmp = vec![Complex32::default(); c * p.hf];
-    transpose::transpose(spec, &mut tmp, p.hf, c);
-    let ow = cols.len();
-    let mut out = vec![0.0f32; rows.len() * ow];
-    out.par_chunks_mut(ow.max(1)).zip(rows).for_each_init(
-        || {
-            (
-                vec![Complex32::default(); c],
-                vec![0.0f32; p.wf],
-                p.c2r.make_scratch_vec(),
-            )
-        },
-        |(line, real, scratch), (dst, y)| {
-            line.copy_from_slice(&tmp[y * c..][..c]);
-            // A real signal's DC (and, for even lengths, Nyquist) bins are real; rounding
-            // leaves a tiny imaginary part that the inverse must not see.
-            line[0].im = 0.0;
-            if p.wf.is_multiple_of(2) {
-                line[c - 1].im = 0.0;
-            }
-            p.c2r
-                .process_with_scratch(line, real, scratch)
-                .expect("buffer sizes match the plan");
-            dst.copy_from_slice(&real[cols.clone()]);
-        },
-    );
-    out
 }
 
 /// Adds the valid part of `field` convolved with `k` to `acc` (`(w - 2r) x (h - 2r)`),

@@ -33,6 +33,7 @@
 pub mod accommodation;
 mod composite;
 mod convolve;
+mod fft;
 mod fill;
 mod kernel;
 pub mod label;
