@@ -74,7 +74,11 @@ fn main() {
     let t = Instant::now();
     let out = render(&img, &depth, &planes, &settings, &|_, _| {}).unwrap();
     let secs = t.elapsed().as_secs_f64();
-    let reduced = out.layers.iter().filter(|l| l.reduce > 1).count();
+    let reduced = out
+        .layers
+        .iter()
+        .filter(|l| l.reduce.iter().any(|&f| f > 1))
+        .count();
     let area: usize = out
         .layers
         .iter()

@@ -129,8 +129,9 @@ pub struct LayerStats {
     pub region: Rect,
     /// Kernel radius in full-resolution pixels.
     pub kernel_radius: usize,
-    /// Reduction factor used (1 = full resolution).
-    pub reduce: usize,
+    /// Reduction factor used for each channel, R G B (1 = full resolution; one value thrice
+    /// when the layer's PSFs are one for all channels).
+    pub reduce: [usize; 3],
 }
 
 /// A finished render.
@@ -160,7 +161,8 @@ struct Context<'a> {
     kernels: Vec<[Kernel; 3]>,
     mono: Vec<bool>,
     fill_radius: Vec<usize>,
-    reduce: Vec<usize>,
+    /// Reduction factor of each plane's kernel in each channel.
+    reduce: Vec<[usize; 3]>,
     convolver: Convolver,
     diopters: Vec<f64>,
     crop: bool,
@@ -296,16 +298,18 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         })
         .collect();
     let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
+    // Each channel on its own: a colour PSF's channels differ in focus (the chromatic eye), so
+    // the channel far from focus may be reduced while the sharp one is not.
     let reduce = kernels
         .iter()
         .map(|ks| {
-            if !reducible {
-                return 1;
-            }
-            ks.iter()
-                .map(|k| reduce_factor(k, settings.reduce_tolerance, settings.min_coarse_px))
-                .min()
-                .unwrap_or(1)
+            ks.each_ref().map(|k| {
+                if reducible {
+                    reduce_factor(k, settings.reduce_tolerance, settings.min_coarse_px)
+                } else {
+                    1
+                }
+            })
         })
         .collect();
     let ctx = Context {
@@ -535,50 +539,54 @@ impl Context<'_> {
             .collect()
     }
 
+    /// The reduction factor of layer `k` in each channel: the smaller of its plane's and,
+    /// when used, the next plane's.
+    fn layer_factors(&self, k: usize) -> [usize; 3] {
+        std::array::from_fn(|c| {
+            let f = self.reduce[k][c];
+            if self.uses_next[k] {
+                f.min(self.reduce[k + 1][c])
+            } else {
+                f
+            }
+        })
+    }
+
     fn blur_layer(&self, k: usize) -> Blurred {
         let (w, h) = (self.image.width(), self.image.height());
         let lf = self.layer_fields(k);
         let kernels = self.layer_kernels(k);
         let r = kernels[0].radius();
         let out = lf.region.grown_clipped(r, w, h);
-        let f = if self.uses_next[k] {
-            self.reduce[k].min(self.reduce[k + 1])
+        let mono = self.mono_layer(k);
+        let factors = if mono {
+            [self.layer_factors(k)[0]; 3]
         } else {
-            self.reduce[k]
+            self.layer_factors(k)
         };
         let jobs = self.jobs(k);
-        let results: Vec<Vec<f32>> = if f == 1 {
-            let (iw, ih) = (out.width() + 2 * r, out.height() + 2 * r);
-            let (x0, y0) = (out.x0 as isize - r as isize, out.y0 as isize - r as isize);
-            let input = lf.extract(x0, y0, iw, ih, 1);
-            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
-            let ks: Vec<&Kernel> = kernels.iter().collect();
-            self.convolver.convolve_sum(iw, ih, &fields, &ks, &jobs)
-        } else {
-            let coarse: Vec<Kernel> = kernels.iter().map(|kk| coarse_kernel(kk, f)).collect();
-            let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
-            let coarse: Vec<Kernel> = coarse.iter().map(|kk| kk.padded(rc)).collect();
-            // Coarse output cells covering the output region with one cell to spare for
-            // interpolation; cell m covers frame pixels [m f, m f + f).
-            let fi = f as isize;
-            let cx0 = (out.x0 as isize).div_euclid(fi) - 1;
-            let cy0 = (out.y0 as isize).div_euclid(fi) - 1;
-            let cx1 = (out.x1 as isize + fi - 1).div_euclid(fi) + 1;
-            let cy1 = (out.y1 as isize + fi - 1).div_euclid(fi) + 1;
-            let (cw, ch) = ((cx1 - cx0) as usize, (cy1 - cy0) as usize);
-            let (iw, ih) = (cw + 2 * rc, ch + 2 * rc);
-            let input = lf.extract(cx0 - rc as isize, cy0 - rc as isize, iw, ih, f);
-            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
-            let ks: Vec<&Kernel> = coarse.iter().collect();
-            let small = self.convolver.convolve_sum(iw, ih, &fields, &ks, &jobs);
-            small
-                .iter()
-                .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))
-                .collect()
-        };
-        let mut it = results.into_iter();
+        // Outputs are colour R G B then coverage (R G B, or one for all): the channels that
+        // share a factor are convolved together, so their coverage shares its spectra.
+        let channel = |o: usize| if mono { 0 } else { o % 3 };
+        let mut distinct = factors.to_vec();
+        distinct.sort_unstable();
+        distinct.dedup();
+        let mut results: Vec<Option<Vec<f32>>> = vec![None; jobs.len()];
+        for f in distinct {
+            let picked: Vec<usize> = (0..jobs.len())
+                .filter(|&o| factors[channel(o)] == f)
+                .collect();
+            let group: Vec<Vec<(usize, usize)>> = picked.iter().map(|&o| jobs[o].clone()).collect();
+            let got = self.convolve_at(&lf, &kernels, &group, f, out);
+            for (o, v) in picked.into_iter().zip(got) {
+                results[o] = Some(v);
+            }
+        }
+        let mut it = results
+            .into_iter()
+            .map(|v| v.expect("every output convolved"));
         let colour: [Vec<f32>; 3] = std::array::from_fn(|_| it.next().expect("three colours"));
-        let coverage: [Vec<f32>; 3] = if self.mono_layer(k) {
+        let coverage: [Vec<f32>; 3] = if mono {
             let a = it.next().expect("coverage");
             [a.clone(), a.clone(), a]
         } else {
@@ -592,8 +600,51 @@ impl Context<'_> {
                 diopters: self.diopters[k],
                 region: out,
                 kernel_radius: r,
-                reduce: f,
+                reduce: factors,
             },
         }
+    }
+
+    /// The outputs `jobs` of a layer's fields `lf` and `kernels` (all of one radius) over the
+    /// region `out`, convolved at resolution reduced by `f` (1: full resolution).
+    fn convolve_at(
+        &self,
+        lf: &LayerFields,
+        kernels: &[Kernel],
+        jobs: &[Vec<(usize, usize)>],
+        f: usize,
+        out: Rect,
+    ) -> Vec<Vec<f32>> {
+        let r = kernels[0].radius();
+        let mut used = vec![false; lf.fields.len()];
+        jobs.iter().flatten().for_each(|&(fi, _)| used[fi] = true);
+        if f == 1 {
+            let (iw, ih) = (out.width() + 2 * r, out.height() + 2 * r);
+            let (x0, y0) = (out.x0 as isize - r as isize, out.y0 as isize - r as isize);
+            let input = lf.extract(x0, y0, iw, ih, 1, &used);
+            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
+            let ks: Vec<&Kernel> = kernels.iter().collect();
+            return self.convolver.convolve_sum(iw, ih, &fields, &ks, jobs);
+        }
+        let coarse: Vec<Kernel> = kernels.iter().map(|kk| coarse_kernel(kk, f)).collect();
+        let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
+        let coarse: Vec<Kernel> = coarse.iter().map(|kk| kk.padded(rc)).collect();
+        // Coarse output cells covering the output region with one cell to spare for
+        // interpolation; cell m covers frame pixels [m f, m f + f).
+        let fi = f as isize;
+        let cx0 = (out.x0 as isize).div_euclid(fi) - 1;
+        let cy0 = (out.y0 as isize).div_euclid(fi) - 1;
+        let cx1 = (out.x1 as isize + fi - 1).div_euclid(fi) + 1;
+        let cy1 = (out.y1 as isize + fi - 1).div_euclid(fi) + 1;
+        let (cw, ch) = ((cx1 - cx0) as usize, (cy1 - cy0) as usize);
+        let (iw, ih) = (cw + 2 * rc, ch + 2 * rc);
+        let input = lf.extract(cx0 - rc as isize, cy0 - rc as isize, iw, ih, f, &used);
+        let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
+        let ks: Vec<&Kernel> = coarse.iter().collect();
+        let small = self.convolver.convolve_sum(iw, ih, &fields, &ks, jobs);
+        small
+            .iter()
+            .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))
+            .collect()
     }
 }

@@ -42,7 +42,8 @@ impl LayerFields {
 
     /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
     /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
-    /// `f > 1` coordinates are in units of blocks.
+    /// `f > 1` coordinates are in units of blocks. Only the fields marked in `wanted` are
+    /// sampled; the others are left empty.
     pub(crate) fn extract(
         &self,
         x0: isize,
@@ -50,6 +51,7 @@ impl LayerFields {
         w: usize,
         h: usize,
         f: usize,
+        wanted: &[bool],
     ) -> Vec<Vec<f32>> {
         let r = &self.region;
         let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
@@ -58,6 +60,9 @@ impl LayerFields {
         let rw = r.width();
         (0..self.fields.len())
             .map(|fi| {
+                if !wanted[fi] {
+                    return Vec::new();
+                }
                 let src = &self.fields[fi];
                 // Every pixel is written (not added to), so fresh pages need no zeroing pass.
                 let mut out = vec![0.0f32; w * h];

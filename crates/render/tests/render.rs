@@ -403,7 +403,7 @@ fn reduced_resolution_stays_close_to_full_resolution() {
     let planes = defocus_planes(&plan_planes(&depth, 0.1), PUPIL_MM, 0.0, ARCMIN);
     let fast = render(&img, &depth, &planes, &RenderSettings::default(), &quiet).unwrap();
     assert!(
-        fast.layers.iter().any(|l| l.reduce > 1),
+        fast.layers.iter().any(|l| l.reduce.iter().any(|&f| f > 1)),
         "some layer is reduced"
     );
     let full = RenderSettings {

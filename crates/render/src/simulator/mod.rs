@@ -156,7 +156,7 @@ pub struct Simulation {
     /// Largest fraction of a PSF's light outside its window (beyond the diffraction tail
     /// allowed, only where a window reached its size limit).
     pub psf_energy_lost: f64,
-    /// Layers convolved at reduced resolution.
+    /// Layers convolved at reduced resolution in at least one channel.
     pub reduced_layers: usize,
     /// PSFs computed for this picture (planes x channels); the rest came from the cache.
     pub psfs_computed: usize,
@@ -281,6 +281,27 @@ impl Simulator {
         Ok(plan_planes(depth, spacing_d))
     }
 
+    /// The depth planes of `depth` with their PSFs at `arcmin_per_px` (from the cache or
+    /// computed), and the settings [`Simulator::render`] renders them with: the layer phase's
+    /// input, so that benchmarks and profiles can time that phase alone.
+    pub fn depth_planes(
+        &self,
+        depth: &DepthMap,
+        arcmin_per_px: f64,
+    ) -> Result<(Vec<crate::DepthPlane>, RenderSettings), SimulateError> {
+        let planes_d = self.plan(depth)?;
+        let found = self.lock().planes(
+            &self.eye,
+            &self.resolution,
+            &planes_d,
+            arcmin_per_px,
+            &|_| {},
+            &|| false,
+        )?;
+        let planes = found.planes.iter().map(|p| (*p.plane).clone()).collect();
+        Ok((planes, self.settings.clone()))
+    }
+
     /// What this eye sees of `image` with its `depth` (same size). `progress` hears of each
     /// plane's PSF and each layer, and can stop the work.
     pub fn render(
@@ -337,7 +358,11 @@ impl Simulator {
                 .iter()
                 .map(|p| p.energy_lost)
                 .fold(0.0, f64::max),
-            reduced_layers: rendered.layers.iter().filter(|l| l.reduce > 1).count(),
+            reduced_layers: rendered
+                .layers
+                .iter()
+                .filter(|l| l.reduce.iter().any(|&f| f > 1))
+                .count(),
             psfs_computed: found.computed,
             planes_reused: found.reused,
             planes_d,
