@@ -11,7 +11,9 @@
 //! `run` renders the scene of `render_figures` (the picture `render_figures -- write` gives
 //! `vsi render`) with the settings `vsi render` uses, and prints the seconds, layers, reduced
 //! layers and peak memory. `VSI_OUT=FILE` also writes the result (raw little-endian `f32`, linear RGB, `H x W x 3`)
-//! for comparing two builds (`layer_phase -- compare A B`: largest difference and PSNR).
+//! for comparing two builds (`layer_phase -- compare A B`: largest difference and PSNR);
+//! `VSI_PER_CHANNEL=1` reduces each colour channel by its own factor
+//! (`RenderSettings::reduce_per_channel`).
 
 #[path = "../benches/scene.rs"]
 mod scene;
@@ -116,7 +118,10 @@ fn run(path: &str, w: usize, h: usize) {
     let planes = load(path);
     let (img, depth) = scene::ground_plane(w, h);
     // The settings `vsi render` uses by default (Simulator::new without --exact).
-    let settings = render::RenderSettings::default();
+    let settings = render::RenderSettings {
+        reduce_per_channel: std::env::var_os("VSI_PER_CHANNEL").is_some(),
+        ..render::RenderSettings::default()
+    };
     let t = Instant::now();
     let out = render(&img, &depth, &planes, &settings, &|_, _| {}).unwrap();
     let secs = t.elapsed().as_secs_f64();

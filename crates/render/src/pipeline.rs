@@ -76,6 +76,13 @@ pub struct RenderSettings {
     pub reduce_tolerance: f64,
     /// Fewest coarse pixels across a kernel when reduced (default 8).
     pub min_coarse_px: usize,
+    /// Give each colour channel its own reduction factor by the same rule (default false:
+    /// the smallest of the channels' factors serves all three). Per channel, the thin near
+    /// wire of `crates/scene/tests/layered.rs` measured 44.49 dB against the reference instead
+    /// of 45.13 dB (the rule bounds an edge's profile, not where a thin object lands on the
+    /// coarse grid), beyond the 0.2 dB a speed-up may cost; it reduces 31 instead of 10 of
+    /// the 69 layers of the normal eye on the ground-plane scene.
+    pub reduce_per_channel: bool,
     /// Convolution algorithm (default [`Method::Auto`]: direct for small kernels, else FFT).
     pub method: Method,
     /// Layers blurred at once, each on its own thread (default 0: twice the rayon threads).
@@ -111,6 +118,7 @@ impl Default for RenderSettings {
             fill_hidden: true,
             reduce_tolerance: 0.01,
             min_coarse_px: 8,
+            reduce_per_channel: false,
             method: Method::Auto,
             layers_in_flight: 0,
             matte_edges: true,
@@ -163,6 +171,7 @@ struct Context<'a> {
     fill_radius: Vec<usize>,
     /// Reduction factor of each plane's kernel in each channel.
     reduce: Vec<[usize; 3]>,
+    reduce_per_channel: bool,
     convolver: Convolver,
     diopters: Vec<f64>,
     crop: bool,
@@ -299,7 +308,8 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         .collect();
     let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
     // Each channel on its own: a colour PSF's channels differ in focus (the chromatic eye), so
-    // the channel far from focus may be reduced while the sharp one is not.
+    // the channel far from focus may be reduced while the sharp one is not (used only with
+    // `reduce_per_channel`).
     let reduce = kernels
         .iter()
         .map(|ks| {
@@ -320,6 +330,7 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         mono,
         fill_radius,
         reduce,
+        reduce_per_channel: settings.reduce_per_channel,
         convolver: Convolver::new(settings.method),
         diopters,
         crop: settings.crop,
@@ -540,16 +551,22 @@ impl Context<'_> {
     }
 
     /// The reduction factor of layer `k` in each channel: the smaller of its plane's and,
-    /// when used, the next plane's.
+    /// when used, the next plane's; the smallest of the three unless
+    /// [`RenderSettings::reduce_per_channel`].
     fn layer_factors(&self, k: usize) -> [usize; 3] {
-        std::array::from_fn(|c| {
+        let each: [usize; 3] = std::array::from_fn(|c| {
             let f = self.reduce[k][c];
             if self.uses_next[k] {
                 f.min(self.reduce[k + 1][c])
             } else {
                 f
             }
-        })
+        });
+        if self.reduce_per_channel {
+            each
+        } else {
+            [each.into_iter().min().unwrap_or(1); 3]
+        }
     }
 
     fn blur_layer(&self, k: usize) -> Blurred {
