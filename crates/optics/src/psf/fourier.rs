@@ -53,8 +53,6 @@ pub const MIN_PUPIL_SAMPLES: f64 = 64.0;
 /// Radii and angles of the polar probe grid for the largest wavefront slope.
 const SLOPE_PROBE_RADII: usize = 32;
 const SLOPE_PROBE_ANGLES: usize = 96;
-/// Halvings of the step when refining the intensity peak by direct transforms.
-const PEAK_REFINE_ROUNDS: usize = 6;
 
 /// Where the Fourier samples lie for one wavelength, pupil and output grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -266,6 +264,7 @@ impl FourierEngine {
     }
 
     /// The field's transform at continuous frequency `(kx, ky)` (in FFT index units).
+    #[cfg(test)]
     fn direct(&self, field: &[Complex64], kx: f64, ky: f64) -> Complex64 {
         self.pupil.direct(field, self.layout.n, kx, ky)
     }
@@ -306,31 +305,8 @@ impl FourierEngine {
                     .enumerate()
                     .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
             let (gr, gc) = (imax / fine, imax % fine);
-            let mut k = (big_h as f64 - gc as f64, big_h as f64 - gr as f64);
-            let mut best = fine_i[imax];
-            let mut h = 0.5;
-            for _ in 0..PEAK_REFINE_ROUNDS {
-                let mut next = k;
-                for (dx, dy) in [
-                    (-1, -1),
-                    (-1, 0),
-                    (-1, 1),
-                    (0, -1),
-                    (0, 1),
-                    (1, -1),
-                    (1, 0),
-                    (1, 1),
-                ] {
-                    let t = (k.0 + h * dx as f64, k.1 + h * dy as f64);
-                    let v = self.direct(&field, t.0, t.1).norm_sqr();
-                    if v > best {
-                        best = v;
-                        next = t;
-                    }
-                }
-                k = next;
-                h *= 0.5;
-            }
+            let k = (big_h as f64 - gc as f64, big_h as f64 - gr as f64);
+            let best = self.pupil.refine_peak(&field, n, k, fine_i[imax]);
             best / dl_peak
         });
         Ok(WaveOutput {

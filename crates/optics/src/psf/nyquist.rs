@@ -47,8 +47,6 @@ const PERIOD_SEARCH: f64 = 0.125;
 /// FFT columns handled together, so that gathering them from the row transforms reads whole
 /// cache lines.
 const COLUMN_BLOCK: usize = 8;
-/// Halvings of the step when refining the intensity peak by direct transforms.
-const PEAK_REFINE_ROUNDS: usize = 6;
 
 /// Where the samples lie for one wavelength, pupil and output grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -431,7 +429,9 @@ impl NyquistEngine {
                     k as f64
                 }
             };
-            self.refine_peak(&field, (signed(kx), signed(ky)), best) / dl_peak
+            self.pupil
+                .refine_peak(&field, n, (signed(kx), signed(ky)), best)
+                / dl_peak
         });
         Ok(WaveOutput {
             psf: Psf::from_samples(size, self.grid.arcmin_per_px, data, 1.0 - inside / total)?,
@@ -439,32 +439,6 @@ impl NyquistEngine {
             strehl_center,
             max_phase_step_rad: step,
         })
-    }
-
-    /// The intensity peak near FFT index `k` (value `best`), found by direct transforms on a
-    /// grid halved [`PEAK_REFINE_ROUNDS`] times.
-    fn refine_peak(&self, field: &[Complex64], mut k: (f64, f64), mut best: f64) -> f64 {
-        let n = self.layout.n;
-        let mut h = 0.5;
-        for _ in 0..PEAK_REFINE_ROUNDS {
-            let mut next = k;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dx, dy) == (0, 0) {
-                        continue;
-                    }
-                    let t = (k.0 + h * dx as f64, k.1 + h * dy as f64);
-                    let v = self.pupil.direct(field, n, t.0, t.1).norm_sqr();
-                    if v > best {
-                        best = v;
-                        next = t;
-                    }
-                }
-            }
-            k = next;
-            h *= 0.5;
-        }
-        best
     }
 }
 

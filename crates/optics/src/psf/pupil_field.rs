@@ -19,6 +19,8 @@ use crate::psf::chromatic::stiles_crawford_amplitude;
 use crate::psf::poly::CartesianPoly;
 use crate::wavefront::Wavefront;
 
+/// Halvings of the step when refining the intensity peak by direct transforms.
+const PEAK_REFINE_ROUNDS: usize = 6;
 /// Sub-samples per side used for the area of pupil samples cut by the pupil edge.
 const EDGE_SUPERSAMPLE: usize = 8;
 
@@ -218,6 +220,38 @@ impl PupilField {
                 s * Complex64::from_polar(1.0, w * (iy as f64 - h) * ky)
             })
             .sum()
+    }
+
+    /// The intensity peak near frequency `k` (FFT index units of an `n`-point FFT, value
+    /// `best` there), found by direct transforms on a grid halved [`PEAK_REFINE_ROUNDS`]
+    /// times from half an index.
+    pub fn refine_peak(
+        &self,
+        field: &[Complex64],
+        n: usize,
+        mut k: (f64, f64),
+        mut best: f64,
+    ) -> f64 {
+        let mut h = 0.5;
+        for _ in 0..PEAK_REFINE_ROUNDS {
+            let mut next = k;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if (dx, dy) == (0, 0) {
+                        continue;
+                    }
+                    let t = (k.0 + h * dx as f64, k.1 + h * dy as f64);
+                    let v = self.direct(field, n, t.0, t.1).norm_sqr();
+                    if v > best {
+                        best = v;
+                        next = t;
+                    }
+                }
+            }
+            k = next;
+            h *= 0.5;
+        }
+        best
     }
 }
 
