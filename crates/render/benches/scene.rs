@@ -93,3 +93,15 @@ pub fn planes(depth: &DepthMap, arcmin_per_px: f64, accommodation_d: f64) -> Vec
         })
         .collect()
 }
+
+/// The process's peak resident memory (MB), from `/proc/self/status`; NaN where missing.
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}

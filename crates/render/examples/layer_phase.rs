@@ -24,17 +24,6 @@ use std::time::Instant;
 use optics::Psf;
 use render::{render, DepthPlane, PlanePsf, SimulateOptions, Simulator, Spectrum};
 
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
 fn put_psf(out: &mut Vec<u8>, p: &Psf) {
     out.extend((p.size() as u64).to_le_bytes());
     out.extend(p.arcmin_per_px().to_le_bytes());
@@ -133,7 +122,7 @@ fn run(path: &str, w: usize, h: usize) {
     println!(
         "{path} {w}x{h}: {secs:.3} s, {} layers ({reduced} reduced), peak {:.0} MB, threads {}",
         out.layers.len(),
-        peak_rss_mb(),
+        scene::peak_rss_mb(),
         rayon::current_num_threads()
     );
     if let Ok(file) = std::env::var("VSI_OUT") {

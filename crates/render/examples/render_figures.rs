@@ -11,17 +11,6 @@ use std::time::Instant;
 
 use render::{render, DepthMap, RenderSettings};
 
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
 /// A little-endian float32 `.npy` file (format 1.0, C order).
 fn npy_f32(shape: &[usize], data: &[f32]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
@@ -90,7 +79,7 @@ fn main() {
         out.layers.len(),
         area as f64 / (w * h) as f64,
         1e3 * secs / out.layers.len() as f64,
-        peak_rss_mb(),
+        scene::peak_rss_mb(),
         rayon::current_num_threads()
     );
 }

@@ -51,25 +51,27 @@ fn peak(p: &Psf) -> f64 {
     p.data().iter().cloned().fold(0.0, f64::max)
 }
 
+/// How far the fine grid with each of `qs` samples a pixel (on the same period and pupil
+/// samples) is from the Nyquist engine at vergence `v`, as fractions of the peak.
+fn fine_grid_errors(w: &Wavefront, grid: Grid, v: f64, qs: &[usize]) -> Vec<f64> {
+    let fast = NyquistEngine::new(w, w.wavelength_nm(), 0.0, grid, &[v], MAX_FFT).unwrap();
+    let period = fast.layout().period_px;
+    let nyq = fast.compute(v, false).unwrap().psf;
+    qs.iter()
+        .map(|&q| {
+            let slow = fine_grid(w, grid, q, period).compute(v, false).unwrap().psf;
+            max_diff(&nyq, &slow) / peak(&nyq)
+        })
+        .collect()
+}
+
 #[test]
 fn pixel_integrals_equal_the_fine_grid_reference_as_its_samples_grow() {
     let w = eye(5.0, 550.0);
     let grid = Grid::new(21, 1.0).unwrap();
     for v in [0.0, 0.6] {
-        let fast = NyquistEngine::new(&w, 550.0, 0.0, grid, &[v], MAX_FFT).unwrap();
-        let period = fast.layout().period_px;
-        let nyq = fast.compute(v, false).unwrap().psf;
         // The reference's error falls as q grows; the Nyquist engine is the limit.
-        let errs: Vec<f64> = [9, 27, 81]
-            .iter()
-            .map(|&q| {
-                let slow = fine_grid(&w, grid, q, period)
-                    .compute(v, false)
-                    .unwrap()
-                    .psf;
-                max_diff(&nyq, &slow) / peak(&nyq)
-            })
-            .collect();
+        let errs = fine_grid_errors(&w, grid, v, &[9, 27, 81]);
         assert!(errs[0] > errs[1] && errs[1] > errs[2], "{errs:?}");
         assert!(errs[2] < 2e-4, "V = {v}: {errs:?}");
     }
@@ -178,19 +180,7 @@ fn the_fine_grid_differences_on_the_presets_are_its_own_midpoint_error() {
         .unwrap();
     let grid = Grid::new(21, 1.25).unwrap();
     let v = 0.5;
-    let fast = NyquistEngine::new(&w, 549.1, 0.0, grid, &[v], MAX_FFT).unwrap();
-    let nyq = fast.compute(v, false).unwrap().psf;
-    let period = fast.layout().period_px;
-    let errs: Vec<f64> = [13, 39, 117]
-        .iter()
-        .map(|&q| {
-            let slow = fine_grid(&w, grid, q, period)
-                .compute(v, false)
-                .unwrap()
-                .psf;
-            max_diff(&nyq, &slow) / peak(&nyq)
-        })
-        .collect();
+    let errs = fine_grid_errors(&w, grid, v, &[13, 39, 117]);
     println!("fine grid q = 13, 39, 117 against Nyquist: {errs:?}");
     // Tripling q divides a midpoint rule's error by about 9.
     assert!(
