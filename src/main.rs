@@ -31,6 +31,11 @@ enum Command {
     Chart(cmd::chart::ChartArgs),
     /// Render a scene file: colour and exact depth, or what an eye sees (pupil-sampling reference).
     Scene(cmd::scene::SceneArgs),
+    /// What an eye sees of a clip with depth, frame by frame (and `vsi video join`).
+    Video(Box<cmd::video::VideoArgs>),
+    /// Animations of one picture with depth: a focus pull, a pupil, one eye becoming another.
+    #[command(subcommand)]
+    Animate(cmd::animate::AnimateCommand),
     /// Write a gallery of charts and a street scene seen by several eyes, with their PSFs.
     Demo(cmd::demo::DemoArgs),
 }
@@ -55,6 +60,8 @@ fn main() {
         Command::Render(args) => cmd::render::run(&args),
         Command::Chart(args) => cmd::chart::run(&args),
         Command::Scene(args) => cmd::scene::run(&args),
+        Command::Video(args) => cmd::video::run(&args),
+        Command::Animate(c) => cmd::animate::run(&c),
         Command::Demo(args) => cmd::demo::run(&args),
     };
     if let Err(err) = result {

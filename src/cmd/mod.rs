@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub mod animate;
 pub mod chart;
+pub mod clip;
 pub mod demo;
 pub mod eye;
 pub mod eye_source;
@@ -12,6 +14,8 @@ pub mod render;
 pub mod report;
 pub mod scene;
 pub mod sim_args;
+pub mod video;
+pub mod view;
 
 /// A count flag's value, from 1 to `max`. Count flags are read as signed numbers so that
 /// `--size -1` fails here on its range, in one line naming the flag ("--size: must be 1 to

@@ -36,13 +36,8 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
     if lo == hi {
         return vec![lo];
     }
-    // A depth within this fraction of a spacing of a grid plane is on it: rounding in the
-    // f32 depth map must not add a plane that holds nothing.
-    const ON_PLANE: f64 = 1e-6;
-    let k0 = (lo / spacing_d + ON_PLANE).floor();
-    let k1 = (hi / spacing_d - ON_PLANE).ceil().max(k0);
-    let n = (k1 - k0) as usize + 1;
-    let grid: Vec<f64> = (0..n).map(|k| (k0 + k as f64) * spacing_d).collect();
+    let grid = grid_planes(lo, hi, spacing_d);
+    let n = grid.len();
     let a = Assignment::new(depth, &grid);
     let mut used = vec![false; n];
     for (&k, &t) in a.plane.iter().zip(&a.near_alpha) {
@@ -55,6 +50,19 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
         .zip(used)
         .filter_map(|(d, u)| u.then_some(d))
         .collect()
+}
+
+/// Every plane of the grid `k * spacing_d` from the one at or before `far_d` to the one at
+/// or after `near_d` (diopters, far to near). Each plane is `k * spacing_d` for a whole `k`
+/// whatever the range, so that pictures with different depth ranges share planes exactly.
+pub fn grid_planes(far_d: f64, near_d: f64, spacing_d: f64) -> Vec<f64> {
+    // A depth within this fraction of a spacing of a grid plane is on it: rounding in the
+    // f32 depth map must not add a plane that holds nothing.
+    const ON_PLANE: f64 = 1e-6;
+    let k0 = (far_d / spacing_d + ON_PLANE).floor();
+    let k1 = (near_d / spacing_d - ON_PLANE).ceil().max(k0);
+    let n = (k1 - k0) as usize + 1;
+    (0..n).map(|k| (k0 + k as f64) * spacing_d).collect()
 }
 
 /// The far plane `k` of dioptric distance `d` among `planes` (sorted ascending, not empty)

@@ -268,17 +268,60 @@ impl Simulator {
                 diopters: depth.diopters()[i] as f64,
             });
         }
+        self.check_span(far as f64, near as f64)?;
+        Ok(plan_planes(depth, self.resolution.optics.spacing_d))
+    }
+
+    /// Refuses a depth span that needs more than [`MAX_PLANES`] planes.
+    fn check_span(&self, far_d: f64, near_d: f64) -> Result<(), SimulateError> {
         let spacing_d = self.resolution.optics.spacing_d;
-        let needed = ((near - far) as f64 / spacing_d).ceil() as usize + 1;
+        let needed = ((near_d - far_d) / spacing_d).ceil() as usize + 1;
         if needed > MAX_PLANES {
             return Err(SimulateError::TooManyPlanes {
-                far_d: far as f64,
-                near_d: near as f64,
+                far_d,
+                near_d,
                 planes: needed,
                 spacing_d,
             });
         }
-        Ok(plan_planes(depth, spacing_d))
+        Ok(())
+    }
+
+    /// Computes, before any picture, the PSFs of every plane of the grid from `far_d` to
+    /// `near_d` (diopters) at `arcmin_per_px`, and returns how many planes that is.
+    ///
+    /// A plane's PSF can depend on which planes it was computed with (they share a Fourier
+    /// sampling fine enough for the most defocused of them, and one method). The frames of a
+    /// clip whose depth ranges differ would so get PSFs that depend on the order the frames
+    /// come in; after `prepare` with the clip's whole range, every frame takes its planes
+    /// from one set, and a frame renders to the same bytes alone or in any run of frames.
+    pub fn prepare(
+        &self,
+        far_d: f64,
+        near_d: f64,
+        arcmin_per_px: f64,
+        progress: &dyn Progress,
+    ) -> Result<usize, SimulateError> {
+        if near_d > MAX_VERGENCE_D {
+            return Err(SimulateError::Setting {
+                field: "depth",
+                value: near_d,
+                expected: format!("must be at most {MAX_VERGENCE_D} D"),
+            });
+        }
+        self.check_span(far_d, near_d)?;
+        let planes_d = crate::layers::grid_planes(far_d, near_d, self.resolution.optics.spacing_d);
+        let total = planes_d.len();
+        progress.update(Phase::Psfs, 0, total);
+        self.lock().planes(
+            &self.eye,
+            &self.resolution,
+            &planes_d,
+            arcmin_per_px,
+            &|done| progress.update(Phase::Psfs, done, total),
+            &|| progress.cancelled(),
+        )?;
+        Ok(total)
     }
 
     /// The depth planes of `depth` with their PSFs at `arcmin_per_px` (from the cache or

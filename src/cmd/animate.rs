@@ -1,0 +1,442 @@
+//! `vsi animate`: animations of one picture with depth, for a patient to watch: a focus pull
+//! (the eye's fixation moving from one distance to another, accommodation following as far as
+//! the eye's age lets it), a pupil dilating, and one eye becoming another (before and after
+//! surgery).
+//!
+//! Each animation moves one setting along an eased path over `--seconds`, with `--hold-s` of
+//! still frames at both ends (the end pictures, rendered once). Every frame's setting goes to
+//! the sidecar. A frame's optics differ from the last frame's, so each computes its PSFs.
+
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use optics::morph::Morph;
+use optics::psf::options::MAX_VERGENCE_D;
+use optics::psf::Method;
+use optics::Eye;
+use raster::AngularSize;
+use render::simulator::Silent;
+use render::{Accommodation, DepthMap, LinearImage, SimulateOptions, Simulator};
+use vsi_io::image_file::read_image;
+
+use super::clip::{self, ClipOutputArgs, FrameBar};
+use super::eye_source::EyeSourceArgs;
+use super::sim_args::{flag_error, SimArgs};
+use super::view::{self, AngularArgs, DepthReading};
+
+/// Longest animation accepted, holds excluded (seconds).
+const MAX_SECONDS: f64 = 600.0;
+
+/// The animations.
+#[derive(Debug, Subcommand)]
+pub enum AnimateCommand {
+    /// The eye's fixation moves from one distance to another and accommodation follows, up
+    /// to the amplitude its --age allows (a presbyope's near card stays blurred).
+    FocusPull(FocusPullArgs),
+    /// The pupil changes diameter (exact rescaling; larger than measured is refused).
+    Pupil(PupilArgs),
+    /// One eye's aberrations pass linearly into another's (before and after surgery), over
+    /// the smaller of their pupils and at the first's wavelength.
+    Morph(MorphArgs),
+}
+
+/// The picture, its depth and its angular size.
+#[derive(Debug, Args)]
+pub struct PictureArgs {
+    /// Image: any format vsi render reads.
+    #[arg(long)]
+    pub image: std::path::PathBuf,
+    /// Depth map of the image's size: .exr, .pfm, .npy (float) or 16-bit .png.
+    #[arg(
+        long,
+        conflicts_with = "distance_m",
+        required_unless_present = "distance_m"
+    )]
+    pub depth: Option<std::path::PathBuf>,
+    /// Unit of the depth map's values.
+    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
+    pub depth_unit: String,
+    /// Factor applied to every depth value before its unit.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub depth_scale: f64,
+    /// Fill depth holes from the nearest valid depths.
+    #[arg(long)]
+    pub fill_holes: bool,
+    /// A flat scene at this distance in metres (an eye chart on a wall); `inf` for infinity.
+    #[arg(long, allow_negative_numbers = true)]
+    pub distance_m: Option<f64>,
+    #[command(flatten)]
+    pub angular: AngularArgs,
+}
+
+/// How an animation moves.
+#[derive(Debug, Args)]
+pub struct TimingArgs {
+    /// Frames per second.
+    #[arg(long, default_value_t = clip::DEFAULT_FPS, allow_negative_numbers = true)]
+    pub fps: f64,
+    /// Length of the movement in seconds (the holds come on top).
+    #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
+    pub seconds: f64,
+    /// Still frames at each end, in seconds.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub hold_s: f64,
+    /// How the setting moves: smoothly starting and stopping, or at one rate.
+    #[arg(long, value_enum, default_value_t = Ease::Smooth)]
+    pub ease: Ease,
+}
+
+/// Easing of an animation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Ease {
+    /// Half a cosine: slow at both ends.
+    Smooth,
+    /// Constant rate.
+    Linear,
+}
+
+impl Ease {
+    /// Eased position of linear position `u` (0 to 1).
+    fn at(self, u: f64) -> f64 {
+        match self {
+            Ease::Linear => u,
+            Ease::Smooth => 0.5 - 0.5 * (std::f64::consts::PI * u).cos(),
+        }
+    }
+}
+
+/// What every animation takes besides its own settings.
+#[derive(Debug, Args)]
+pub struct CommonArgs {
+    #[command(flatten)]
+    pub picture: PictureArgs,
+    #[command(flatten)]
+    pub timing: TimingArgs,
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub eye_source: EyeSourceArgs,
+    /// No progress bar and no summary line.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub out: ClipOutputArgs,
+}
+
+/// Arguments of `vsi animate focus-pull`.
+#[derive(Debug, Args)]
+pub struct FocusPullArgs {
+    /// Eye: a preset name or an eye file.
+    pub eye: String,
+    /// Fixation distance at the start (m; `inf` for infinity).
+    #[arg(long, allow_negative_numbers = true)]
+    pub from_m: f64,
+    /// Fixation distance at the end (m; `inf` for infinity).
+    #[arg(long, allow_negative_numbers = true)]
+    pub to_m: f64,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// Arguments of `vsi animate pupil`.
+#[derive(Debug, Args)]
+pub struct PupilArgs {
+    /// Eye: a preset name or an eye file.
+    pub eye: String,
+    /// Pupil diameter at the start (mm).
+    #[arg(long, allow_negative_numbers = true)]
+    pub from_mm: f64,
+    /// Pupil diameter at the end (mm).
+    #[arg(long, allow_negative_numbers = true)]
+    pub to_mm: f64,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// Arguments of `vsi animate morph`.
+#[derive(Debug, Args)]
+pub struct MorphArgs {
+    /// The eye at the start (before): a preset name or an eye file.
+    pub eye: String,
+    /// The eye at the end (after).
+    pub after: String,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// One distinct frame: its eased position and the simulator that renders it.
+struct Step {
+    position: f64,
+    setting: serde_json::Value,
+    simulator: Simulator,
+}
+
+/// A fixation distance flag as a vergence (diopters), checked.
+fn vergence_of(flag: &str, m: f64) -> Result<f64> {
+    if m.is_nan() || m <= 0.0 {
+        bail!("{flag} must be a positive distance in metres (or inf), got {m}");
+    }
+    let d = if m.is_infinite() { 0.0 } else { 1.0 / m };
+    if d > MAX_VERGENCE_D {
+        bail!(
+            "{flag} {m} is nearer than the {} m vsi simulates",
+            1.0 / MAX_VERGENCE_D
+        );
+    }
+    Ok(d)
+}
+
+/// Runs `vsi animate`.
+pub fn run(cmd: &AnimateCommand) -> Result<()> {
+    let (common, kind) = match cmd {
+        AnimateCommand::FocusPull(a) => (&a.common, "focus-pull"),
+        AnimateCommand::Pupil(a) => (&a.common, "pupil"),
+        AnimateCommand::Morph(a) => (&a.common, "morph"),
+    };
+    let start = Instant::now();
+    let t = &common.timing;
+    let out = common.out.plan(t.fps, None)?;
+    let fps = out.settings.fps;
+    if !(t.seconds.is_finite() && t.seconds > 0.0 && t.seconds <= MAX_SECONDS) {
+        bail!(
+            "--seconds must be above 0 and at most {MAX_SECONDS}, got {}",
+            t.seconds
+        );
+    }
+    if !(t.hold_s.is_finite() && (0.0..=MAX_SECONDS).contains(&t.hold_s)) {
+        bail!("--hold-s must be 0 to {MAX_SECONDS}, got {}", t.hold_s);
+    }
+    // At least the two ends.
+    let moving = ((t.seconds * fps).round() as usize).max(2);
+    let hold = (t.hold_s * fps).round() as usize;
+    let total = moving + 2 * hold;
+    if total > vsi_io::video::MAX_FRAMES {
+        bail!(
+            "{total} frames at --fps {fps} is more than the {} an animation may have",
+            vsi_io::video::MAX_FRAMES
+        );
+    }
+    let p = &common.picture;
+    let mut files = super::outputs::Files::new();
+    files.input("--image", &p.image);
+    if let Some(d) = &p.depth {
+        files.input("--depth", d);
+    }
+    let reading = DepthReading::new(&p.depth_unit, p.depth_scale, p.fill_holes, common.quiet)?;
+    if let Some(m) = p.distance_m {
+        view::flat_diopters(m)?;
+    }
+    let angular = p.angular.angular()?;
+    let positions: Vec<f64> = (0..moving)
+        .map(|k| t.ease.at(k as f64 / (moving - 1) as f64))
+        .collect();
+    let steps = steps(cmd, common, &positions)?;
+
+    let decoded = read_image(&p.image)?;
+    let (w, h) = (decoded.width, decoded.height);
+    let arcmin = view::picture_arcmin(
+        angular,
+        decoded.angular,
+        (w, h),
+        &p.image,
+        common.quiet,
+    )?;
+    common.sim.check_memory(w, h, 1)?;
+    let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
+    let depth = match (p.distance_m, &p.depth) {
+        (Some(m), _) => DepthMap::uniform(w, h, view::flat_diopters(m)? as f32)?,
+        (None, Some(path)) => reading.read(path, w, h)?,
+        (None, None) => unreachable!("clap requires --depth or --distance-m"),
+    };
+
+    let bar = FrameBar::new(common.quiet, total);
+    let mut writer = out.create(w, h, total)?;
+    let mut frames_json = Vec::new();
+    let mut index = 0u64;
+    let last = steps.len() - 1;
+    for (k, step) in steps.iter().enumerate() {
+        let r = step
+            .simulator
+            .render(&image, &depth, &Silent)
+            .map_err(flag_error)
+            .with_context(|| format!("frame {index}"))?;
+        // The end pictures stand still for the holds.
+        let copies = if k == 0 || k == last { hold + 1 } else { 1 };
+        for c in 0..copies {
+            writer.push(index, r.image.channels(), &clip::frame_meta(index, arcmin))?;
+            frames_json.push(serde_json::json!({
+                "frame": index,
+                "position": step.position,
+                "setting": step.setting,
+                "hold": copies > 1 && !(k == 0 && c == hold || k == last && c == 0),
+                "planes": r.planes_d.len(),
+                "seconds_psf": if c == 0 { r.seconds_psf } else { 0.0 },
+                "seconds_layers": if c == 0 { r.seconds_layers } else { 0.0 },
+            }));
+            index += 1;
+            bar.frame();
+        }
+    }
+    let fps_run = bar.finish(total);
+    let first = &steps[0].simulator;
+    let json = serde_json::json!({
+        "vsi_version": env!("CARGO_PKG_VERSION"),
+        "animation": kind,
+        "image": p.image.display().to_string(),
+        "depth": match (&p.depth, p.distance_m) {
+            (Some(d), _) => format!("{} ({}, scale {})", d.display(), p.depth_unit, p.depth_scale),
+            (None, Some(m)) => format!("flat at {m} m"),
+            _ => String::new(),
+        },
+        "width": w,
+        "height": h,
+        "arcmin_per_px": arcmin,
+        "fov_deg": AngularSize::fov_deg_of(arcmin, w),
+        "fps": fps,
+        "seconds_moving": t.seconds,
+        "hold_s": t.hold_s,
+        "ease": format!("{:?}", t.ease).to_lowercase(),
+        "eye": first.optics().eye,
+        "colour": if first.optics().channels.len() == 3 { "rgb" } else { "mono" },
+        "seconds": start.elapsed().as_secs_f64(),
+        "frames": frames_json,
+    });
+    let summary = out.finish(writer, json)?;
+    if !common.quiet {
+        println!(
+            "animate {kind}: {} frames ({w} x {h} px, {:.1} s at {fps} fps) in {:.1} s ({fps_run:.2} frames/s) -> {}",
+            summary.frames,
+            total as f64 / fps,
+            start.elapsed().as_secs_f64(),
+            common.out.text()
+        );
+    }
+    Ok(())
+}
+
+/// The distinct frames of an animation, each with its simulator; every setting checked
+/// before the picture is read.
+fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result<Vec<Step>> {
+    let sim = &common.sim;
+    let base = sim.options(1, Method::Auto)?.remove(0);
+    let resolve = |spec: &str| -> Result<Eye> {
+        common
+            .eye_source
+            .resolve(spec)
+            .with_context(|| format!("eye {spec:?}"))
+    };
+    let simulator = |eye: &Eye, opts: &SimulateOptions| {
+        Simulator::new(eye, opts)
+            .map_err(flag_error)
+            .with_context(|| format!("eye {:?}", eye.name))
+    };
+    match cmd {
+        AnimateCommand::FocusPull(a) => {
+            if sim.accommodation_d.is_some() || sim.fixate_m.is_some() {
+                bail!("focus-pull sets the fixation itself: give --from-m and --to-m, not --fixate-m or --accommodation-D");
+            }
+            let from = vergence_of("--from-m", a.from_m)?;
+            let to = vergence_of("--to-m", a.to_m)?;
+            let age_years = match base.accommodation {
+                Accommodation::Fixate { age_years, .. } => age_years,
+                _ => None,
+            };
+            let eye = resolve(&a.eye)?;
+            positions
+                .iter()
+                .map(|&s| {
+                    let v = from + s * (to - from);
+                    let distance_m = if v == 0.0 { f64::INFINITY } else { 1.0 / v };
+                    let opts = SimulateOptions {
+                        accommodation: Accommodation::Fixate {
+                            distance_m,
+                            age_years,
+                        },
+                        ..base.clone()
+                    };
+                    let simulator = simulator(&eye, &opts)?;
+                    Ok(Step {
+                        position: s,
+                        setting: serde_json::json!({
+                            "fixate_m": if v == 0.0 { None } else { Some(distance_m) },
+                            "fixate_D": v,
+                            "accommodation_D": simulator.optics().accommodation_d,
+                        }),
+                        simulator,
+                    })
+                })
+                .collect()
+        }
+        AnimateCommand::Pupil(a) => {
+            if sim.pupil_mm.is_some() {
+                bail!("pupil sets the pupil itself: give --from-mm and --to-mm, not --pupil-mm");
+            }
+            let eye = resolve(&a.eye)?;
+            for (flag, mm) in [("--from-mm", a.from_mm), ("--to-mm", a.to_mm)] {
+                let opts = SimulateOptions {
+                    pupil_mm: Some(mm),
+                    ..base.clone()
+                };
+                Simulator::new(&eye, &opts).map_err(|e| anyhow::anyhow!("{flag} {mm}: {e}"))?;
+            }
+            positions
+                .iter()
+                .map(|&s| {
+                    let mm = a.from_mm + s * (a.to_mm - a.from_mm);
+                    let opts = SimulateOptions {
+                        pupil_mm: Some(mm),
+                        ..base.clone()
+                    };
+                    Ok(Step {
+                        position: s,
+                        setting: serde_json::json!({ "pupil_mm": mm }),
+                        simulator: simulator(&eye, &opts)?,
+                    })
+                })
+                .collect()
+        }
+        AnimateCommand::Morph(a) => {
+            let before = resolve(&a.eye)?;
+            let after = resolve(&a.after)?;
+            let morph = Morph::new(&before.wavefront, &after.wavefront)
+                .with_context(|| format!("eyes {:?} and {:?}", before.name, after.name))?;
+            positions
+                .iter()
+                .map(|&s| {
+                    let eye = Eye {
+                        name: format!("{} to {} at {:.0} %", before.name, after.name, 100.0 * s),
+                        source: before.source.clone(),
+                        side: before.side,
+                        wavefront: morph.at(s)?,
+                    };
+                    Ok(Step {
+                        position: s,
+                        setting: serde_json::json!({
+                            "morph": s,
+                            "pupil_mm": morph.start().pupil_diameter_mm(),
+                            "rms_um": eye.wavefront.rms_um(),
+                        }),
+                        simulator: simulator(&eye, &base)?,
+                    })
+                })
+                .collect()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Ease;
+
+    #[test]
+    fn easing_starts_and_ends_where_it_should() {
+        for e in [Ease::Smooth, Ease::Linear] {
+            assert_eq!(e.at(0.0), 0.0);
+            assert!((e.at(1.0) - 1.0).abs() < 1e-12);
+            assert!((e.at(0.5) - 0.5).abs() < 1e-12);
+        }
+        // Smooth starts slowly.
+        assert!(Ease::Smooth.at(0.1) < 0.1);
+    }
+}

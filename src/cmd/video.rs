@@ -1,0 +1,622 @@
+//! `vsi video`: what an eye sees of a clip with depth, frame by frame; `vsi video join`: the
+//! frames of a sharded run as one clip.
+//!
+//! Frames are numbered from 0 in clip order (a sequence's sorted files, an MP4's samples);
+//! `--frames-range` and `--shard` select by that number and a sequence output names each
+//! frame by it, so the parts of a sharded run join into the clip an unsharded run writes.
+//! Every eye is one simulator for the whole clip: frames with the same optics and sampling
+//! share its PSFs. With a depth map per frame, the simulators first compute the PSFs of every
+//! plane between the clip's farthest and nearest depth ([`render::Simulator::prepare`]), so
+//! that a frame's pixels do not depend on which frames were rendered before it: a shard's
+//! frames are byte for byte those of the whole run.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use raster::AngularSize;
+use render::simulator::Silent;
+use render::{DepthMap, LinearImage};
+use vsi_io::image_file::{read_image, DecodedImage};
+use vsi_io::video::{FramePattern, Mp4Reader, VideoOutput};
+
+use super::clip::{self, ClipOutput, ClipOutputArgs, FrameBar};
+use super::report::EyeReport;
+use super::sim_args::{flag_error, SimArgs};
+use super::view::{self, AngularArgs, CompareArgs, DepthReading, Eyes};
+
+/// Arguments of `vsi video`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct VideoArgs {
+    #[command(subcommand)]
+    pub command: Option<VideoCommand>,
+    /// Eye: a preset name or an eye file (.json, .toml, or a .csv coefficient table).
+    #[arg(required = true)]
+    pub eye: Option<String>,
+    /// Colour frames: a numbered sequence, 'in/%04d.png' (printf-style) or a folder, of any
+    /// image format vsi render reads.
+    #[arg(long, value_name = "PATTERN", conflicts_with = "input")]
+    pub frames: Option<String>,
+    /// Colour frames: an H.264 MP4 clip.
+    #[arg(long, value_name = "CLIP")]
+    pub input: Option<PathBuf>,
+    /// One depth map per frame: a numbered sequence ('depth/%04d.exr' or a folder) of any
+    /// depth format vsi render reads.
+    #[arg(long, value_name = "PATTERN", conflicts_with_all = ["depth", "distance_m"])]
+    pub depth_frames: Option<String>,
+    /// One depth map for every frame (a fixed camera).
+    #[arg(long, conflicts_with = "distance_m")]
+    pub depth: Option<PathBuf>,
+    /// Unit of the depth maps' values.
+    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
+    pub depth_unit: String,
+    /// Factor applied to every depth value before its unit.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub depth_scale: f64,
+    /// Fill depth holes (0 in integer formats, NaN in float) from the nearest valid depths.
+    #[arg(long)]
+    pub fill_holes: bool,
+    /// A flat scene at this distance in metres; `inf` for infinity.
+    #[arg(long, allow_negative_numbers = true)]
+    pub distance_m: Option<f64>,
+    #[command(flatten)]
+    pub angular: AngularArgs,
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[command(flatten)]
+    pub eye_source: super::eye_source::EyeSourceArgs,
+    #[command(flatten)]
+    pub compare: CompareArgs,
+    /// Frame rate of the output [default: the input clip's; 30 for a sequence].
+    #[arg(long, allow_negative_numbers = true)]
+    pub fps: Option<f64>,
+    /// Only frames A to B-1, counted from 0 ("A:" or ":B" for the rest).
+    #[arg(long, value_name = "A:B")]
+    pub frames_range: Option<String>,
+    /// Only the frames whose number modulo N is I (one task of a job array); writes a
+    /// sequence, which vsi video join encodes with the other shards'.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// No progress bar and no summary line.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub out: ClipOutputArgs,
+}
+
+/// Subcommands of `vsi video`.
+#[derive(Debug, Subcommand)]
+pub enum VideoCommand {
+    /// Encode the frames of several sequences (the shards of one run) as one clip.
+    Join(JoinArgs),
+}
+
+/// Arguments of `vsi video join`.
+#[derive(Debug, Args)]
+pub struct JoinArgs {
+    /// The parts' frames: a pattern whose folder may hold `*`, 'part-*/%04d.png'.
+    pub pattern: String,
+    /// Frame rate.
+    #[arg(long, default_value_t = clip::DEFAULT_FPS, allow_negative_numbers = true)]
+    pub fps: f64,
+    /// No summary line.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub out: ClipOutputArgs,
+}
+
+/// Where the colour frames come from.
+enum Colour {
+    Frames(Vec<(u64, PathBuf)>),
+    Mp4 { reader: Mp4Reader, path: PathBuf },
+}
+
+impl Colour {
+    fn len(&self) -> usize {
+        match self {
+            Colour::Frames(f) => f.len(),
+            Colour::Mp4 { reader, .. } => reader.frame_count(),
+        }
+    }
+
+    /// Frame `pos` (the next one asked for, in order), decoded when `wanted`; `None` for a
+    /// frame passed over (an MP4's must still be decoded, a file's need not be read).
+    fn frame(&mut self, pos: usize, wanted: bool) -> Result<Option<(DecodedImage, String)>> {
+        match self {
+            Colour::Frames(files) => {
+                if !wanted {
+                    return Ok(None);
+                }
+                let path = &files[pos].1;
+                Ok(Some((read_image(path)?, path.display().to_string())))
+            }
+            Colour::Mp4 { reader, path } => {
+                let frame = reader.next_frame()?.with_context(|| {
+                    format!("{}: frame {pos} is missing at the end", path.display())
+                })?;
+                Ok(wanted.then(|| (frame, format!("{} frame {pos}", path.display()))))
+            }
+        }
+    }
+}
+
+/// Where the depth comes from.
+enum Depths {
+    Frames(Vec<(u64, PathBuf)>),
+    One(PathBuf),
+    Flat(f64),
+}
+
+/// Lists a sequence, named by its flag in errors.
+fn list(flag: &str, text: &str) -> Result<(FramePattern, Vec<(u64, PathBuf)>)> {
+    let pattern = FramePattern::parse(text).with_context(|| format!("{flag} {text:?}"))?;
+    let files = pattern
+        .list()
+        .with_context(|| format!("{flag} {text:?}"))?;
+    Ok((pattern, files))
+}
+
+/// Everything `vsi video` will do, checked before a frame is decoded.
+struct Plan {
+    eyes: Eyes,
+    out: ClipOutput,
+    colour: Colour,
+    depths: Depths,
+    reading: DepthReading,
+    selected: Vec<usize>,
+    angular: Option<AngularSize>,
+    shard: Option<(u64, u64)>,
+}
+
+impl Plan {
+    fn new(args: &VideoArgs) -> Result<Plan> {
+        let eye = args.eye.as_deref().expect("clap requires the eye");
+        let mut files = super::outputs::Files::new();
+        files.input("eye", Path::new(eye));
+        if let Some(c) = &args.compare.compare {
+            files.input("--compare", Path::new(c));
+        }
+        let colour = match (&args.frames, &args.input) {
+            (Some(text), _) => Colour::Frames(list("--frames", text)?.1),
+            (None, Some(path)) => {
+                files.input("--input", path);
+                Colour::Mp4 {
+                    reader: Mp4Reader::open(path)?,
+                    path: path.clone(),
+                }
+            }
+            (None, None) => bail!("give the clip's colour frames: --frames 'in/%04d.png' or --input clip.mp4"),
+        };
+        let n = colour.len();
+        let depths = match (&args.depth_frames, &args.depth, args.distance_m) {
+            (Some(text), ..) => {
+                let (_, d) = list("--depth-frames", text)?;
+                if d.len() != n {
+                    bail!(
+                        "--depth-frames {text:?} has {} frames, the clip {n}: give one depth map per frame (or one --depth for all)",
+                        d.len()
+                    );
+                }
+                Depths::Frames(d)
+            }
+            (None, Some(path), _) => {
+                files.input("--depth", path);
+                Depths::One(path.clone())
+            }
+            (None, None, Some(m)) => {
+                view::flat_diopters(m)?;
+                if args.depth_scale != 1.0 || args.fill_holes || args.depth_unit != "m" {
+                    bail!("--depth-unit, --depth-scale and --fill-holes are for depth maps, not a flat scene at --distance-m {m}");
+                }
+                Depths::Flat(m)
+            }
+            (None, None, None) => bail!(
+                "give the clip's depth: --depth-frames 'depth/%04d.exr' (one per frame), --depth MAP (one for all) or --distance-m M"
+            ),
+        };
+        let shard = args.shard.as_deref().map(clip::shard).transpose()?;
+        let range = match &args.frames_range {
+            Some(t) => clip::frames_range(t, n)?,
+            None => 0..n,
+        };
+        let selected: Vec<usize> = range
+            .filter(|&i| shard.is_none_or(|(s, k)| i as u64 % k == s))
+            .collect();
+        let fps = match (args.fps, &colour) {
+            (Some(f), _) => f,
+            (None, Colour::Mp4 { reader, .. }) => reader.fps(),
+            (None, Colour::Frames(_)) => clip::DEFAULT_FPS,
+        };
+        let out = args.out.plan(fps, shard)?;
+        if let VideoOutput::Sequence { pattern, .. } = &out.output {
+            no_frame_overwritten(pattern, &selected, &colour, &depths)?;
+        }
+        let reading =
+            DepthReading::new(&args.depth_unit, args.depth_scale, args.fill_holes, args.quiet)?;
+        let angular = args.angular.angular()?;
+        if angular.is_none() && matches!(colour, Colour::Mp4 { .. }) {
+            bail!("an MP4 does not say its angular size: give --fov-deg, --arcmin-per-px, --focal-px, --focal-mm with --sensor-mm, or --display-ppi with --viewing-distance-m");
+        }
+        let eyes = Eyes::resolve(eye, &args.eye_source, &args.compare, &args.sim)?;
+        Ok(Plan {
+            eyes,
+            out,
+            colour,
+            depths,
+            reading,
+            selected,
+            angular,
+            shard,
+        })
+    }
+}
+
+/// Refuses an output sequence that would overwrite one of the clip's own frames.
+fn no_frame_overwritten(
+    pattern: &FramePattern,
+    selected: &[usize],
+    colour: &Colour,
+    depths: &Depths,
+) -> Result<()> {
+    let canonical = |p: &Path| p.canonicalize().ok();
+    let mut inputs: HashSet<PathBuf> = HashSet::new();
+    if let Colour::Frames(f) = colour {
+        inputs.extend(f.iter().filter_map(|(_, p)| canonical(p)));
+    }
+    if let Depths::Frames(f) = depths {
+        inputs.extend(f.iter().filter_map(|(_, p)| canonical(p)));
+    }
+    for &i in selected {
+        let out = pattern.path(i as u64);
+        if let Some(c) = canonical(&out) {
+            if inputs.contains(&c) {
+                bail!(
+                    "-o: frame {i} would be written to {}, one of the clip's input frames",
+                    out.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The farthest and nearest depth (diopters) of every depth frame of the clip.
+fn depth_span(
+    files: &[(u64, PathBuf)],
+    reading: &DepthReading,
+    (w, h): (usize, usize),
+    bar: &FrameBar,
+) -> Result<(f64, f64)> {
+    let mut span = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, (_, path)) in files.iter().enumerate() {
+        bar.message(&format!("depth range, frame {i}"));
+        let (far, near) = reading.read(path, w, h)?.range();
+        span = (span.0.min(far as f64), span.1.max(near as f64));
+    }
+    Ok(span)
+}
+
+/// Runs `vsi video`.
+pub fn run(args: &VideoArgs) -> Result<()> {
+    if let Some(VideoCommand::Join(j)) = &args.command {
+        return join(j);
+    }
+    let start = Instant::now();
+    let mut plan = Plan::new(args)?;
+    let n = plan.colour.len();
+    let bar = FrameBar::new(args.quiet, plan.selected.len());
+    let last = plan.selected.last().copied();
+    let wanted: HashSet<usize> = plan.selected.iter().copied().collect();
+    let mut writer = None;
+    let mut size = None;
+    let mut arcmin = 0.0;
+    let mut fixed_depth: Option<DepthMap> = None;
+    let mut frames_json = Vec::new();
+    let mut eye_reports: Vec<EyeReport> = Vec::new();
+    let sims = &plan.eyes.simulators;
+    for pos in 0..last.map_or(0, |l| l + 1) {
+        let Some((decoded, source)) = plan.colour.frame(pos, wanted.contains(&pos))? else {
+            continue;
+        };
+        let (w, h) = (decoded.width, decoded.height);
+        match size {
+            None => {
+                arcmin = view::picture_arcmin(
+                    plan.angular,
+                    decoded.angular,
+                    (w, h),
+                    Path::new(&source),
+                    args.quiet,
+                )?;
+                args.sim.check_memory(w, h, sims.len())?;
+                match &plan.depths {
+                    Depths::Frames(files) => {
+                        let (far, near) = depth_span(files, &plan.reading, (w, h), &bar)?;
+                        bar.message("PSFs");
+                        for sim in sims {
+                            sim.prepare(far, near, arcmin, &Silent).map_err(flag_error)?;
+                        }
+                    }
+                    Depths::One(path) => fixed_depth = Some(plan.reading.read(path, w, h)?),
+                    Depths::Flat(m) => {
+                        fixed_depth = Some(DepthMap::uniform(
+                            w,
+                            h,
+                            view::flat_diopters(*m)? as f32,
+                        )?)
+                    }
+                }
+                bar.message("");
+                size = Some((w, h));
+            }
+            Some(first) if first != (w, h) => bail!(
+                "{source} is {w} x {h} px, the clip's first frame {} x {}: every frame must be one size",
+                first.0,
+                first.1
+            ),
+            Some(_) => {}
+        }
+        let depth_file = match &plan.depths {
+            Depths::Frames(files) => Some(&files[pos].1),
+            _ => None,
+        };
+        let read_depth;
+        let depth = match depth_file {
+            Some(path) => {
+                read_depth = plan.reading.read(path, w, h)?;
+                &read_depth
+            }
+            None => fixed_depth.as_ref().expect("read with the first frame"),
+        };
+        let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
+        let mut pictures = Vec::new();
+        let mut per_eye = Vec::new();
+        for (i, sim) in sims.iter().enumerate() {
+            let r = sim
+                .render(&image, depth, &Silent)
+                .map_err(flag_error)
+                .with_context(|| format!("{source}: eye {:?}", sim.optics().eye))?;
+            per_eye.push(serde_json::json!({
+                "planes": r.planes_d.len(),
+                "psfs_computed": r.psfs_computed,
+                "seconds_psf": r.seconds_psf,
+                "seconds_layers": r.seconds_layers,
+            }));
+            if eye_reports.len() < sims.len() {
+                eye_reports.push(EyeReport::new(sim, &r, &plan.eyes.labels[i]));
+            }
+            pictures.push(r.image);
+        }
+        let picture = view::join_sides(pictures, &plan.eyes.labels)?;
+        let w_out = writer.get_or_insert(plan.out.create(
+            picture.width(),
+            picture.height(),
+            plan.selected.len(),
+        )?);
+        w_out.push(
+            pos as u64,
+            picture.channels(),
+            &clip::frame_meta(pos as u64, arcmin),
+        )?;
+        frames_json.push(serde_json::json!({
+            "frame": pos,
+            "image": source,
+            "depth": depth_file.map(|p| p.display().to_string()),
+            "eyes": per_eye,
+        }));
+        bar.frame();
+    }
+    let frames = frames_json.len();
+    let fps_run = bar.finish(frames);
+    let Some(writer) = writer else {
+        if !args.quiet {
+            println!("video: no frames selected of the clip's {n}; nothing written");
+        }
+        return Ok(());
+    };
+    let (w, h) = size.expect("a frame was rendered");
+    let json = serde_json::json!({
+        "vsi_version": env!("CARGO_PKG_VERSION"),
+        "frames_in_clip": n,
+        "frames_range": args.frames_range,
+        "shard": plan.shard.map(|(i, k)| format!("{i}/{k}")),
+        "width": w,
+        "height": h,
+        "arcmin_per_px": arcmin,
+        "fov_deg": AngularSize::fov_deg_of(arcmin, w),
+        "fps": plan.out.settings.fps,
+        "depth": match &plan.depths {
+            Depths::Frames(_) => format!("one map per frame ({}, scale {})", args.depth_unit, args.depth_scale),
+            Depths::One(p) => format!("{} for every frame ({}, scale {})", p.display(), args.depth_unit, args.depth_scale),
+            Depths::Flat(m) => format!("flat at {m} m"),
+        },
+        "eyes": eye_reports,
+        "psfs_computed": sims.iter().map(|s| s.psfs_computed()).sum::<usize>(),
+        "seconds": start.elapsed().as_secs_f64(),
+        "frames_per_second_rendered": fps_run,
+        "frames": frames_json,
+    });
+    let summary = plan.out.finish(writer, json)?;
+    if !args.quiet {
+        let seen: Vec<&str> = plan.eyes.labels.iter().map(String::as_str).collect();
+        println!(
+            "video: {} frames ({w} x {h} px, {arcmin:.3} arcmin/px) seen by {}, {:.1} s ({fps_run:.2} frames/s) -> {}",
+            summary.frames,
+            seen.join(" beside "),
+            start.elapsed().as_secs_f64(),
+            args.out.text()
+        );
+    }
+    Ok(())
+}
+
+/// The folders a pattern's folder part names, `*` matching any run of characters within one
+/// component.
+fn folders(pattern_dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut found = vec![PathBuf::new()];
+    for comp in pattern_dir.components() {
+        let text = comp.as_os_str().to_string_lossy().into_owned();
+        if !text.contains('*') {
+            found.iter_mut().for_each(|f| f.push(&text));
+            continue;
+        }
+        let mut next = Vec::new();
+        for f in &found {
+            let dir = if f.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                f.as_path()
+            };
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                continue;
+            };
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if e.path().is_dir() && glob_match(&text, &name) {
+                    next.push(f.join(&name));
+                }
+            }
+        }
+        next.sort();
+        found = next;
+    }
+    Ok(found)
+}
+
+/// Whether `name` matches `pattern`, whose `*` match any run of characters.
+fn glob_match(pattern: &str, name: &str) -> bool {
+    let parts: Vec<&str> = pattern.split('*').collect();
+    let (first, last) = (parts[0], parts[parts.len() - 1]);
+    if !name.starts_with(first) || name.len() < first.len() + last.len() {
+        return false;
+    }
+    let mut rest = &name[first.len()..];
+    for p in &parts[1..parts.len() - 1] {
+        match rest.find(p) {
+            Some(i) => rest = &rest[i + p.len()..],
+            None => return false,
+        }
+    }
+    rest.ends_with(last)
+}
+
+/// Runs `vsi video join`.
+fn join(args: &JoinArgs) -> Result<()> {
+    let text = &args.pattern;
+    let path = Path::new(text);
+    let (dir, file) = (
+        path.parent().unwrap_or(Path::new("")),
+        path.file_name()
+            .with_context(|| format!("{text:?}: give a pattern such as 'part-*/%04d.png'"))?,
+    );
+    let parts = folders(dir)?;
+    if parts.is_empty() {
+        bail!("{text:?}: no folder matches {}", dir.display());
+    }
+    let mut frames: Vec<(u64, PathBuf)> = Vec::new();
+    for part in &parts {
+        let p = part.join(file);
+        let pattern = FramePattern::parse(&p.to_string_lossy())
+            .with_context(|| format!("{text:?}"))?;
+        frames.extend(pattern.list_sparse().with_context(|| format!("{text:?}"))?);
+    }
+    frames.sort();
+    if frames.is_empty() {
+        bail!("{text:?}: no frames found");
+    }
+    for pair in frames.windows(2) {
+        if pair[0].0 == pair[1].0 {
+            bail!(
+                "{text:?}: frame {} is in two parts: {} and {}",
+                pair[0].0,
+                pair[0].1.display(),
+                pair[1].1.display()
+            );
+        }
+        if pair[1].0 != pair[0].0 + 1 {
+            bail!(
+                "{text:?}: frame {} is missing (no part has it, between {} and {})",
+                pair[0].0 + 1,
+                pair[0].1.display(),
+                pair[1].1.display()
+            );
+        }
+    }
+    let out = args.out.plan(args.fps, None)?;
+    if let VideoOutput::Sequence { pattern, .. } = &out.output {
+        let sources: Vec<usize> = frames.iter().map(|&(i, _)| i as usize).collect();
+        no_frame_overwritten(
+            pattern,
+            &sources,
+            &Colour::Frames(frames.clone()),
+            &Depths::Flat(0.0),
+        )?;
+    }
+    let mut writer = None;
+    let mut size = None;
+    for (i, path) in &frames {
+        let img = read_image(path)?;
+        match size {
+            None => size = Some((img.width, img.height)),
+            Some(s) if s != (img.width, img.height) => bail!(
+                "{} is {} x {} px, the first frame {} x {}",
+                path.display(),
+                img.width,
+                img.height,
+                s.0,
+                s.1
+            ),
+            Some(_) => {}
+        }
+        let w = writer.get_or_insert(out.create(img.width, img.height, frames.len())?);
+        let arcmin = match img.angular {
+            Some(AngularSize::ArcminPerPx(a)) => a,
+            _ => 0.0,
+        };
+        let meta = if arcmin > 0.0 {
+            clip::frame_meta(*i, arcmin)
+        } else {
+            vsi_io::image_file::ImageMeta::default()
+        };
+        w.push(*i, &img.channels, &meta)?;
+    }
+    let writer = writer.expect("at least one frame");
+    let (w, h) = size.expect("at least one frame");
+    let json = serde_json::json!({
+        "vsi_version": env!("CARGO_PKG_VERSION"),
+        "joined": text,
+        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "width": w,
+        "height": h,
+        "fps": args.fps,
+    });
+    let summary = out.finish(writer, json)?;
+    if !args.quiet {
+        println!(
+            "video join: {} frames from {} parts ({w} x {h} px) -> {}",
+            summary.frames,
+            parts.len(),
+            args.out.text()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob_match;
+
+    #[test]
+    fn globs_match_runs_of_characters() {
+        assert!(glob_match("part-*", "part-0"));
+        assert!(glob_match("part-*", "part-"));
+        assert!(!glob_match("part-*", "prt-1"));
+        assert!(glob_match("*-x-*", "a-x-b"));
+        assert!(!glob_match("a*b", "ab-"));
+        assert!(glob_match("*", "anything"));
+    }
+}

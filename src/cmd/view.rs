@@ -1,0 +1,310 @@
+//! What every command that shows a picture to an eye shares: the flags that give the
+//! picture's angular size, the eyes (one, or two side by side with `--compare`) resolved to
+//! simulators, and depth maps checked against the distances vsi simulates.
+//!
+//! `vsi render`, `vsi video` and `vsi animate` flatten these into their arguments, so each
+//! flag has one spelling and one meaning everywhere.
+
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use optics::psf::options::{MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
+use optics::psf::Method;
+use raster::AngularSize;
+use render::{DepthMap, LinearImage, Simulator};
+use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
+
+use super::eye_source::{EyeSourceArgs, SideArg};
+use super::sim_args::{flag_error, SimArgs};
+
+/// Relative difference between a file's recorded angular size and a flag's beyond which vsi
+/// warns (the flag wins).
+const ANGULAR_DISAGREEMENT: f64 = 0.01;
+/// Columns between the two pictures of a comparison.
+const COMPARE_GAP_PX: usize = 8;
+
+/// The picture's angular size: one of these, or what the file records.
+#[derive(Debug, Clone, Args)]
+pub struct AngularArgs {
+    /// Horizontal field of view of the image in degrees (rectilinear lens): pixels are
+    /// sampled at the angle they subtend at the image centre.
+    #[arg(long, group = "angular", allow_negative_numbers = true)]
+    pub fov_deg: Option<f64>,
+    /// Angular size of one pixel in arcmin.
+    #[arg(long, group = "angular", allow_negative_numbers = true)]
+    pub arcmin_per_px: Option<f64>,
+    /// Focal length in pixels of the camera that took the image.
+    #[arg(long, group = "angular", allow_negative_numbers = true)]
+    pub focal_px: Option<f64>,
+    /// Focal length in mm of the camera that took the image, with --sensor-mm.
+    #[arg(
+        long,
+        group = "angular",
+        requires = "sensor_mm",
+        allow_negative_numbers = true
+    )]
+    pub focal_mm: Option<f64>,
+    /// Width of the camera's sensor in mm, with --focal-mm.
+    #[arg(long, requires = "focal_mm", allow_negative_numbers = true)]
+    pub sensor_mm: Option<f64>,
+    /// Display pixel density (pixels per inch), with --viewing-distance-m.
+    #[arg(
+        long,
+        group = "angular",
+        requires = "viewing_distance_m",
+        allow_negative_numbers = true
+    )]
+    pub display_ppi: Option<f64>,
+    /// Viewing distance of the display in metres, with --display-ppi.
+    #[arg(long, requires = "display_ppi", allow_negative_numbers = true)]
+    pub viewing_distance_m: Option<f64>,
+}
+
+impl AngularArgs {
+    /// The angular size the flags give, checked (`None`: the picture must say).
+    pub fn angular(&self) -> Result<Option<AngularSize>> {
+        let a = match (
+            self.fov_deg,
+            self.arcmin_per_px,
+            self.focal_px,
+            self.focal_mm.zip(self.sensor_mm),
+            self.display_ppi.zip(self.viewing_distance_m),
+        ) {
+            (Some(f), ..) => AngularSize::FovDeg(f),
+            (_, Some(a), ..) => AngularSize::ArcminPerPx(a),
+            (_, _, Some(f), ..) => AngularSize::FocalPx(f),
+            (_, _, _, Some((focal_mm, sensor_mm)), _) => AngularSize::FocalMm {
+                focal_mm,
+                sensor_mm,
+            },
+            (.., Some((ppi, viewing_distance_m))) => AngularSize::Display {
+                ppi,
+                viewing_distance_m,
+            },
+            _ => return Ok(None),
+        };
+        a.check()
+            .map_err(|e| anyhow!("--{}: {e}", e.field.replace('_', "-")))?;
+        Ok(Some(a))
+    }
+}
+
+/// The arcmin per pixel of a `w x h` picture from `path`: the flag's angular size, else the
+/// one the file records; refused beyond what vsi renders. A file that records another size
+/// than the flag gets a warning (unless `quiet`).
+pub fn picture_arcmin(
+    flag: Option<AngularSize>,
+    recorded: Option<AngularSize>,
+    (w, h): (usize, usize),
+    path: &Path,
+    quiet: bool,
+) -> Result<f64> {
+    let angular = match flag.or(recorded) {
+        Some(a) => a,
+        None => bail!(
+            "{}: the image does not say its angular size: give --fov-deg, --arcmin-per-px, --focal-px, --focal-mm with --sensor-mm, or --display-ppi with --viewing-distance-m",
+            path.display()
+        ),
+    };
+    let arcmin = angular
+        .arcmin_per_px(w, h)
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let given = match flag {
+        Some(_) => "the angular flag given",
+        None => "the angular size the file records",
+    };
+    if arcmin > MAX_ARCMIN_PER_PX {
+        bail!(
+            "{}: {given} makes a pixel {arcmin:.3} arcmin wide, more than the {MAX_ARCMIN_PER_PX} vsi renders ({w} x {h} px)",
+            path.display()
+        );
+    }
+    if let (Some(_), Some(AngularSize::ArcminPerPx(r))) = (flag, recorded) {
+        // Both said: the flag wins, but a file that disagrees deserves a word.
+        if (r - arcmin).abs() > ANGULAR_DISAGREEMENT * r && !quiet {
+            eprintln!(
+                "vsi: warning: {} records {r:.4} arcmin per pixel; using the flag's {arcmin:.4}",
+                path.display()
+            );
+        }
+    }
+    Ok(arcmin)
+}
+
+/// A second eye beside the first.
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    /// A second eye rendered beside the first (before / after).
+    #[arg(long)]
+    pub compare: Option<String>,
+    /// The --compare eye's side, as --side is the first eye's.
+    #[arg(long, value_enum, value_name = "OD|OS", requires = "compare")]
+    pub compare_side: Option<SideArg>,
+    /// The --compare eye's coefficients are mirrored, as --mirrored-x says of the first eye's.
+    #[arg(long, requires = "compare")]
+    pub compare_mirrored_x: bool,
+    /// Labels of the two sides of --compare, "LEFT,RIGHT" [default: the eyes' names], drawn
+    /// above the pictures in a built-in font (A-Z, 0-9 and punctuation, upper case; other
+    /// characters as spaces) and cut to the picture's width.
+    #[arg(long, requires = "compare")]
+    pub labels: Option<String>,
+}
+
+/// The eyes of a command, each resolved with its options to a simulator, and their labels.
+pub struct Eyes {
+    /// One simulator per eye: the first, then the --compare eye.
+    pub simulators: Vec<Simulator>,
+    /// Their labels (names, or --labels).
+    pub labels: Vec<String>,
+}
+
+impl Eyes {
+    /// Resolves `eye` (and `compare.compare`) with `source`'s reading flags and `sim`'s
+    /// options, every check made before any picture is read.
+    pub fn resolve(
+        eye: &str,
+        source: &EyeSourceArgs,
+        compare: &CompareArgs,
+        sim: &SimArgs,
+    ) -> Result<Eyes> {
+        let specs: Vec<&str> = std::iter::once(eye)
+            .chain(compare.compare.as_deref())
+            .collect();
+        let options = sim.options(specs.len(), Method::Auto)?;
+        sim.memory_limit()?;
+        // --side and --mirrored-x describe the first eye, --compare-side and
+        // --compare-mirrored-x the second; the CSV flags describe the format of both.
+        let compare_source = EyeSourceArgs {
+            side: compare.compare_side,
+            mirrored_x: compare.compare_mirrored_x,
+            ..source.clone()
+        };
+        let mut simulators = Vec::new();
+        for (i, (spec, opts)) in specs.iter().zip(&options).enumerate() {
+            let source = if i == 0 { source } else { &compare_source };
+            let eye = source
+                .resolve(spec)
+                .with_context(|| format!("eye {spec:?}"))?;
+            let sim = Simulator::new(&eye, opts)
+                .map_err(flag_error)
+                .with_context(|| format!("eye {spec:?}"))?;
+            simulators.push(sim);
+        }
+        let labels = match &compare.labels {
+            None => simulators.iter().map(|s| s.optics().eye.clone()).collect(),
+            Some(text) => {
+                let l: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
+                if l.len() != 2 {
+                    bail!("--labels takes two labels, \"LEFT,RIGHT\", got {text:?}");
+                }
+                l
+            }
+        };
+        Ok(Eyes { simulators, labels })
+    }
+
+    /// The prefix of eye `i`'s progress bar: its label when there are two.
+    pub fn bar_label(&self, i: usize) -> String {
+        if self.simulators.len() > 1 {
+            format!("{}: ", self.labels[i])
+        } else {
+            String::new()
+        }
+    }
+}
+
+/// The pictures of one or two eyes as one: the picture itself, or the two side by side under
+/// their labels.
+pub fn join_sides(mut pictures: Vec<LinearImage>, labels: &[String]) -> Result<LinearImage> {
+    if pictures.len() == 2 {
+        return Ok(render::label::labelled_row(
+            &[
+                (&pictures[0], labels[0].as_str()),
+                (&pictures[1], labels[1].as_str()),
+            ],
+            COMPARE_GAP_PX,
+        )?);
+    }
+    Ok(pictures.pop().expect("one picture"))
+}
+
+/// The dioptric distance of a flat scene `m` metres away, checked (`--distance-m`).
+pub fn flat_diopters(m: f64) -> Result<f64> {
+    if m.is_nan() || m <= 0.0 {
+        bail!("--distance-m must be a positive distance in metres (or inf), got {m}");
+    }
+    let d = if m.is_infinite() { 0.0 } else { 1.0 / m };
+    if d > MAX_VERGENCE_D {
+        bail!(
+            "--distance-m {m} is nearer than the {} m vsi simulates",
+            1.0 / MAX_VERGENCE_D
+        );
+    }
+    Ok(d)
+}
+
+/// How depth maps are read: their unit, scale and hole filling, as the flags spell them.
+#[derive(Debug, Clone)]
+pub struct DepthReading {
+    /// `--depth-unit` as typed.
+    pub unit_text: String,
+    /// Its parsed value.
+    pub unit: DepthUnit,
+    /// `--depth-scale`.
+    pub scale: f64,
+    /// `--fill-holes`.
+    pub fill_holes: bool,
+    /// No notes on stderr.
+    pub quiet: bool,
+}
+
+impl DepthReading {
+    /// The reading that the flags give.
+    pub fn new(unit_text: &str, scale: f64, fill_holes: bool, quiet: bool) -> Result<Self> {
+        Ok(DepthReading {
+            unit_text: unit_text.to_string(),
+            unit: unit_text.parse().map_err(anyhow::Error::msg)?,
+            scale,
+            fill_holes,
+            quiet,
+        })
+    }
+
+    /// The depth map in `path`, of a `w x h` picture, in diopters, checked: nearer than the
+    /// 1 cm vsi simulates is most likely a unit mistake, and the message says which flags to
+    /// look at.
+    pub fn read(&self, path: &Path, w: usize, h: usize) -> Result<DepthMap> {
+        let read = read_depth(
+            path,
+            &DepthOptions {
+                unit: self.unit,
+                scale: self.scale,
+                fill_holes: self.fill_holes,
+                expected_size: Some((w, h)),
+            },
+        )?;
+        let d = read.depth;
+        if let Some(i) = d.diopters().iter().position(|&v| v as f64 > MAX_VERGENCE_D) {
+            bail!(
+                "{}: depth at row {}, column {} is {:.4} m ({:.1} D), nearer than the {} m vsi simulates; check --depth-unit ({}) and --depth-scale ({})",
+                path.display(),
+                i / w,
+                i % w,
+                1.0 / d.diopters()[i],
+                d.diopters()[i],
+                1.0 / MAX_VERGENCE_D,
+                self.unit_text,
+                self.scale
+            );
+        }
+        if read.holes_filled > 0 && !self.quiet {
+            eprintln!(
+                "vsi: {}: filled {} depth holes from the nearest valid depths",
+                path.display(),
+                read.holes_filled
+            );
+        }
+        Ok(d)
+    }
+}
