@@ -313,7 +313,7 @@ fn deinterleave<T: Copy + Sync>(
 
 /// Linear light for every sRGB code value `0 ..= max_code`, so that decoding an integer image
 /// is one table look-up per sample.
-fn srgb_decode_table(max_code: u32) -> Vec<f32> {
+pub(crate) fn srgb_decode_table(max_code: u32) -> Vec<f32> {
     (0..=max_code)
         .map(|v| srgb_to_linear(v as f32 / max_code as f32))
         .collect()
@@ -428,11 +428,11 @@ const LATIN1_END: u32 = 0x100;
 /// one core on a 1080p render, as long as reading and writing everything else together; the
 /// `fdeflate` encoder this selects runs many times faster for files a few tens of percent
 /// larger, which the user pays for once on disk and never in waiting.
-const PNG_COMPRESSION: png::Compression = png::Compression::Fast;
+pub(crate) const PNG_COMPRESSION: png::Compression = png::Compression::Fast;
 
 /// The interleaved sRGB samples of a PNG's image data (big-endian at 16 bits), row-major.
 /// Rows are converted in parallel: the transfer function's `powf` is most of the cost.
-fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<u8> {
+pub(crate) fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<u8> {
     let bytes_per_sample = match depth {
         PngDepth::Eight => 1,
         PngDepth::Sixteen => 2,
@@ -459,6 +459,54 @@ fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<
     data
 }
 
+/// A PNG encoder set up as every vsi PNG is: RGB, sRGB chunk, `depth`, fast compression, and
+/// the text chunks (keyword, text). The APNG writer adds its animation to it.
+pub(crate) fn png_encoder<W: std::io::Write>(
+    out: W,
+    width: usize,
+    height: usize,
+    depth: PngDepth,
+    text: &[(String, String)],
+) -> Result<png::Encoder<'static, W>, String> {
+    let mut enc = png::Encoder::new(out, width as u32, height as u32);
+    enc.set_compression(PNG_COMPRESSION);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    enc.set_depth(match depth {
+        PngDepth::Eight => png::BitDepth::Eight,
+        PngDepth::Sixteen => png::BitDepth::Sixteen,
+    });
+    for (k, v) in text {
+        // tEXt holds Latin-1 only; a name, label or path beyond it goes in an
+        // international (UTF-8) iTXt chunk, which every PNG reader understands.
+        let latin1 = v.chars().all(|c| (c as u32) < LATIN1_END);
+        if latin1 {
+            enc.add_text_chunk(k.clone(), v.clone())
+        } else {
+            enc.add_itxt_chunk(k.clone(), v.clone())
+        }
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(enc)
+}
+
+/// The text chunks a PNG of `meta` holds: its text, and the arcmin per pixel under
+/// [`ARCMIN_PER_PX_KEY`]. The field wins over a chunk of the same keyword in `text`, so a
+/// file never holds two answers.
+pub(crate) fn png_text(meta: &ImageMeta) -> Vec<(String, String)> {
+    let mut text: Vec<(String, String)> = meta
+        .text
+        .iter()
+        .filter(|(k, _)| meta.arcmin_per_px.is_none() || k != ARCMIN_PER_PX_KEY)
+        .cloned()
+        .collect();
+    if let Some(a) = meta.arcmin_per_px {
+        // `Display` for f64 is the shortest text that parses back to the same value.
+        text.push((ARCMIN_PER_PX_KEY.to_string(), a.to_string()));
+    }
+    text
+}
+
 /// Encodes planar linear RGB as an sRGB PNG with the given text chunks (keyword, text).
 pub fn encode_png(
     width: usize,
@@ -469,25 +517,7 @@ pub fn encode_png(
 ) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
     {
-        let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
-        enc.set_compression(PNG_COMPRESSION);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        enc.set_depth(match depth {
-            PngDepth::Eight => png::BitDepth::Eight,
-            PngDepth::Sixteen => png::BitDepth::Sixteen,
-        });
-        for (k, v) in text {
-            // tEXt holds Latin-1 only; a name, label or path beyond it goes in an
-            // international (UTF-8) iTXt chunk, which every PNG reader understands.
-            let latin1 = v.chars().all(|c| (c as u32) < LATIN1_END);
-            if latin1 {
-                enc.add_text_chunk(k.clone(), v.clone())
-            } else {
-                enc.add_itxt_chunk(k.clone(), v.clone())
-            }
-            .map_err(|e| e.to_string())?;
-        }
+        let enc = png_encoder(&mut bytes, width, height, depth, text)?;
         let mut writer = enc.write_header().map_err(|e| e.to_string())?;
         let data = srgb_samples(width, channels, depth);
         writer.write_image_data(&data).map_err(|e| e.to_string())?;
@@ -545,21 +575,8 @@ pub fn encode_image(
         check_arcmin(path, a)?;
     }
     Ok(match kind {
-        OutputKind::Png => {
-            // The field wins over a chunk of the same keyword in `text`, so a file never
-            // holds two answers.
-            let mut text: Vec<(String, String)> = meta
-                .text
-                .iter()
-                .filter(|(k, _)| meta.arcmin_per_px.is_none() || k != ARCMIN_PER_PX_KEY)
-                .cloned()
-                .collect();
-            if let Some(a) = meta.arcmin_per_px {
-                // `Display` for f64 is the shortest text that parses back to the same value.
-                text.push((ARCMIN_PER_PX_KEY.to_string(), a.to_string()));
-            }
-            encode_png(width, height, channels, depth, &text).map_err(|e| format_err(path, e))?
-        }
+        OutputKind::Png => encode_png(width, height, channels, depth, &png_text(meta))
+            .map_err(|e| format_err(path, e))?,
         OutputKind::Npy => {
             let mut interleaved = vec![0.0f32; 3 * width * height];
             interleaved

@@ -17,6 +17,7 @@ pub mod npy;
 pub mod psf_file;
 pub mod slopes;
 mod suggest;
+pub mod video;
 mod zernike_terms;
 
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};

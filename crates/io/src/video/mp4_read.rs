@@ -1,0 +1,376 @@
+//! Reading H.264 MP4 files frame by frame, to linear light.
+//!
+//! The `mp4` crate parses the container. It indexes and unwraps on some malformed tables, so
+//! the tables are checked here first (sizes against the file, chunk and time entries), and
+//! every call into it is guarded so that a panic left in it becomes an error naming the file.
+
+use std::collections::VecDeque;
+use std::fs::File;
+use std::io::BufReader;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+
+use openh264::decoder::{DecodedYUV, Decoder, DecoderConfig};
+use openh264::formats::YUVSource;
+use openh264::OpenH264API;
+
+use super::mp4_write::{NAL_IDR, NAL_TYPE_MASK};
+use super::yuv::{yuv420_to_rgb, YuvPlanes};
+use super::{VideoError, MAX_FRAMES};
+use crate::image_file::{srgb_decode_table, DecodedImage, Encoding, MAX_PIXELS};
+
+/// Widest or tallest video read, pixels (H.264 level 6.2 allows 8192 x 4320; this leaves room
+/// for a tall or wide one up to the pixel limit).
+pub const MAX_VIDEO_SIDE: u64 = 16384;
+
+/// The Annex-B start code put before each NAL unit for the decoder.
+const START_CODE: [u8; 4] = [0, 0, 0, 1];
+
+/// Reads the first video track of an H.264 MP4 file.
+pub struct Mp4Reader {
+    path: PathBuf,
+    mp4: mp4::Mp4Reader<BufReader<File>>,
+    track_id: u32,
+    width: usize,
+    height: usize,
+    fps: f64,
+    frame_count: usize,
+    /// Bytes of each NAL unit's length in a sample.
+    length_size: usize,
+    /// SPS and PPS units from `avcC`, Annex-B, put before every keyframe.
+    parameter_sets: Vec<u8>,
+    decoder: Decoder,
+    /// The next sample to read, from 1 as the `mp4` crate counts.
+    next_sample: u32,
+    /// Frames decoded, from 0, for messages.
+    decoded: u64,
+    flushed: bool,
+    pending: VecDeque<[Vec<f32>; 3]>,
+    lut: Vec<f32>,
+}
+
+fn format_err(path: &Path, what: impl Into<String>) -> VideoError {
+    VideoError::Format {
+        path: path.to_path_buf(),
+        what: what.into(),
+    }
+}
+
+/// Runs `f`, turning a panic inside the `mp4` crate into an error (as text).
+fn guarded<T>(f: impl FnOnce() -> Result<T, mp4::Error>) -> Result<T, String> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(_) => Err("malformed sample tables".to_string()),
+    }
+}
+
+/// Checks the tables `read_sample` walks, so that it neither indexes out of range nor
+/// allocates a sample larger than the file.
+fn check_tables(path: &Path, track: &mp4::Mp4Track, file_size: u64) -> Result<(), VideoError> {
+    let stbl = &track.trak.mdia.minf.stbl;
+    let count = stbl.stsz.sample_count as u64;
+    let too_big = |size: u32| u64::from(size) > file_size;
+    if too_big(stbl.stsz.sample_size) || stbl.stsz.sample_sizes.iter().any(|&s| too_big(s)) {
+        return Err(format_err(path, "a sample is larger than the file"));
+    }
+    if stbl.stsz.sample_size == 0 && (stbl.stsz.sample_sizes.len() as u64) < count {
+        return Err(format_err(
+            path,
+            "the sample size table is shorter than the sample count",
+        ));
+    }
+    if stbl
+        .stsc
+        .entries
+        .first()
+        .is_none_or(|e| e.first_sample != 1)
+        || stbl
+            .stsc
+            .entries
+            .iter()
+            .any(|e| e.samples_per_chunk == 0 || e.first_chunk == 0)
+    {
+        return Err(format_err(path, "the sample-to-chunk table is malformed"));
+    }
+    let timed = stbl
+        .stts
+        .entries
+        .iter()
+        .fold(0u64, |n, e| n.saturating_add(u64::from(e.sample_count)));
+    if timed < count {
+        return Err(format_err(
+            path,
+            "the time table covers fewer samples than the track has",
+        ));
+    }
+    Ok(())
+}
+
+impl Mp4Reader {
+    /// Opens `path` and its first video track. Errors naming the file: not an MP4, no video
+    /// track, a track that is not H.264 (`avc1`), a fragmented file, a frame wider or taller
+    /// than [`MAX_VIDEO_SIDE`] or of more than [`MAX_PIXELS`] pixels, more than
+    /// [`MAX_FRAMES`] frames.
+    pub fn open(path: &Path) -> Result<Mp4Reader, VideoError> {
+        let io_err = |source| VideoError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = File::open(path).map_err(io_err)?;
+        let size = file.metadata().map_err(io_err)?.len();
+        let mp4 = guarded(|| mp4::Mp4Reader::read_header(BufReader::new(file), size))
+            .map_err(|e| format_err(path, format!("not a readable MP4 file: {e}")))?;
+        if mp4.is_fragmented() {
+            return Err(format_err(path, "fragmented MP4 files are not supported"));
+        }
+        let mut ids: Vec<u32> = mp4.tracks().keys().copied().collect();
+        ids.sort_unstable();
+        let track = ids
+            .iter()
+            .filter_map(|id| mp4.tracks().get(id))
+            .find(|t| matches!(t.track_type(), Ok(mp4::TrackType::Video)))
+            .ok_or_else(|| format_err(path, "has no video track"))?;
+        let Some(avc1) = track.trak.mdia.minf.stbl.stsd.avc1.as_ref() else {
+            let kind = track
+                .box_type()
+                .map_or_else(|_| "of an unknown kind".to_string(), |b| format!("'{b}'"));
+            return Err(format_err(
+                path,
+                format!(
+                    "video track {} is {kind}, not H.264 (avc1)",
+                    track.track_id()
+                ),
+            ));
+        };
+        let (width, height) = (u64::from(avc1.width), u64::from(avc1.height));
+        if width == 0 || height == 0 {
+            return Err(format_err(path, format!("video is {width} x {height}")));
+        }
+        if width > MAX_VIDEO_SIDE || height > MAX_VIDEO_SIDE || width * height > MAX_PIXELS {
+            return Err(VideoError::TooLarge {
+                path: path.to_path_buf(),
+                width,
+                height,
+                limit: format!(
+                    "{MAX_VIDEO_SIDE} pixels a side and {MAX_PIXELS} pixels, which vsi reads"
+                ),
+            });
+        }
+        let frame_count = track.sample_count() as usize;
+        if frame_count > MAX_FRAMES {
+            return Err(VideoError::TooManyFrames {
+                name: path.to_path_buf(),
+                count: frame_count,
+            });
+        }
+        check_tables(path, track, size)?;
+        let length_size = usize::from(avc1.avcc.length_size_minus_one & 0x3) + 1;
+        let avcc = &avc1.avcc;
+        if avcc.sequence_parameter_sets.is_empty() || avcc.picture_parameter_sets.is_empty() {
+            return Err(format_err(path, "the avcC box has no SPS or no PPS"));
+        }
+        let mut parameter_sets = Vec::new();
+        for nal in avcc
+            .sequence_parameter_sets
+            .iter()
+            .chain(&avcc.picture_parameter_sets)
+        {
+            parameter_sets.extend_from_slice(&START_CODE);
+            parameter_sets.extend_from_slice(&nal.bytes);
+        }
+        let fps = track_fps(track);
+        let track_id = track.track_id();
+        let decoder = Decoder::with_api_config(OpenH264API::from_source(), DecoderConfig::new())
+            .map_err(|e| format_err(path, format!("cannot start the H.264 decoder: {e}")))?;
+        Ok(Mp4Reader {
+            path: path.to_path_buf(),
+            mp4,
+            track_id,
+            width: width as usize,
+            height: height as usize,
+            fps,
+            frame_count,
+            length_size,
+            parameter_sets,
+            decoder,
+            next_sample: 1,
+            decoded: 0,
+            flushed: false,
+            pending: VecDeque::new(),
+            lut: srgb_decode_table(u8::MAX as u32),
+        })
+    }
+
+    /// Frame width in pixels (the track's display size).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Frame height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Frames per second: the track's timescale over its mean sample duration (0 when the
+    /// file gives no time).
+    pub fn fps(&self) -> f64 {
+        self.fps
+    }
+
+    /// Number of video samples (frames).
+    pub fn frame_count(&self) -> usize {
+        self.frame_count
+    }
+
+    /// The next frame in linear light (each channel an 8-bit sRGB code decoded as
+    /// [`read_image`](crate::image_file::read_image) decodes an 8-bit PNG), `encoding` Srgb
+    /// and `angular` None; `None` after the last. Errors name the file and the frame.
+    pub fn next_frame(&mut self) -> Result<Option<DecodedImage>, VideoError> {
+        loop {
+            if let Some(channels) = self.pending.pop_front() {
+                self.decoded += 1;
+                return Ok(Some(DecodedImage {
+                    width: self.width,
+                    height: self.height,
+                    channels,
+                    encoding: Encoding::Srgb,
+                    angular: None,
+                }));
+            }
+            if self.next_sample as usize > self.frame_count {
+                if self.flushed {
+                    return Ok(None);
+                }
+                self.flushed = true;
+                let frame = self.decoded;
+                let remaining = self.decoder.flush_remaining().map_err(|e| {
+                    frame_err(&self.path, frame, format!("H.264 decoding failed: {e}"))
+                })?;
+                for yuv in &remaining {
+                    let rgb = to_rgb(&self.path, frame, yuv, self.width, self.height, &self.lut)?;
+                    self.pending.push_back(rgb);
+                }
+                continue;
+            }
+            let frame = u64::from(self.next_sample - 1);
+            let packet = self.read_packet()?;
+            let decoded = self
+                .decoder
+                .decode(&packet)
+                .map_err(|e| frame_err(&self.path, frame, format!("H.264 decoding failed: {e}")))?;
+            if let Some(yuv) = decoded {
+                let rgb = to_rgb(&self.path, frame, &yuv, self.width, self.height, &self.lut)?;
+                self.pending.push_back(rgb);
+            }
+        }
+    }
+
+    /// The next sample as Annex-B, with the parameter sets before a keyframe (and the first).
+    fn read_packet(&mut self) -> Result<Vec<u8>, VideoError> {
+        let sample_id = self.next_sample;
+        let frame = u64::from(sample_id - 1);
+        self.next_sample += 1;
+        let (mp4, track_id) = (&mut self.mp4, self.track_id);
+        let sample = guarded(|| mp4.read_sample(track_id, sample_id))
+            .map_err(|e| frame_err(&self.path, frame, format!("cannot read the sample: {e}")))?
+            .ok_or_else(|| {
+                frame_err(&self.path, frame, "the sample tables have no entry".into())
+            })?;
+        let data: &[u8] = &sample.bytes;
+        let mut out = Vec::with_capacity(data.len() + self.parameter_sets.len());
+        let mut rest = data;
+        let mut units = Vec::new();
+        while !rest.is_empty() {
+            let Some((len, tail)) = rest.split_at_checked(self.length_size) else {
+                return Err(frame_err(
+                    &self.path,
+                    frame,
+                    "the sample ends inside a NAL length".into(),
+                ));
+            };
+            let len = len.iter().fold(0usize, |n, &b| (n << 8) | usize::from(b));
+            let Some((nal, tail)) = tail.split_at_checked(len) else {
+                return Err(frame_err(
+                    &self.path,
+                    frame,
+                    format!(
+                        "a NAL unit of {len} bytes runs past the sample's {} bytes",
+                        data.len()
+                    ),
+                ));
+            };
+            units.push(nal);
+            rest = tail;
+        }
+        let keyframe = sample.is_sync
+            || units
+                .iter()
+                .any(|u| u.first().is_some_and(|h| h & NAL_TYPE_MASK == NAL_IDR));
+        if keyframe || sample_id == 1 {
+            out.extend_from_slice(&self.parameter_sets);
+        }
+        for nal in units {
+            out.extend_from_slice(&START_CODE);
+            out.extend_from_slice(nal);
+        }
+        Ok(out)
+    }
+}
+
+fn frame_err(path: &Path, frame: u64, what: String) -> VideoError {
+    VideoError::Frame {
+        path: path.to_path_buf(),
+        frame,
+        what,
+    }
+}
+
+/// A decoded picture cropped to the display size and converted to linear RGB.
+fn to_rgb(
+    path: &Path,
+    frame: u64,
+    yuv: &DecodedYUV,
+    width: usize,
+    height: usize,
+    lut: &[f32],
+) -> Result<[Vec<f32>; 3], VideoError> {
+    let (coded_w, coded_h) = yuv.dimensions();
+    let (y_stride, c_stride, _) = yuv.strides();
+    let planes = YuvPlanes {
+        y: yuv.y(),
+        u: yuv.u(),
+        v: yuv.v(),
+        y_stride,
+        c_stride,
+        width: coded_w,
+        height: coded_h,
+    };
+    yuv420_to_rgb(&planes, width, height, lut).map_err(|what| frame_err(path, frame, what))
+}
+
+/// Frames per second from the time table (samples over their total duration), else from the
+/// media header's duration.
+fn track_fps(track: &mp4::Mp4Track) -> f64 {
+    let timescale = f64::from(track.trak.mdia.mdhd.timescale);
+    let stts = &track.trak.mdia.minf.stbl.stts.entries;
+    // Saturating: the counts and deltas come from the file.
+    let samples = stts
+        .iter()
+        .fold(0u64, |n, e| n.saturating_add(u64::from(e.sample_count)));
+    let ticks = stts.iter().fold(0u64, |n, e| {
+        n.saturating_add(u64::from(e.sample_count) * u64::from(e.sample_delta))
+    });
+    let (samples, ticks) = if ticks > 0 {
+        (samples, ticks)
+    } else {
+        (
+            u64::from(track.sample_count()),
+            track.trak.mdia.mdhd.duration,
+        )
+    };
+    if ticks == 0 || timescale == 0.0 {
+        return 0.0;
+    }
+    samples as f64 * timescale / ticks as f64
+}
