@@ -20,7 +20,8 @@ pub struct VideoSummary {
 }
 
 enum Sink {
-    Mp4(Mp4Sink),
+    /// Boxed: the encoder's state is some 7 kB, the other sinks small.
+    Mp4(Box<Mp4Sink>),
     Apng(ApngSink),
     Sequence {
         pattern: FramePattern,
@@ -79,7 +80,9 @@ impl VideoWriter {
         }
         check_size(&name, width as u64, height as u64)?;
         let sink = match output {
-            VideoOutput::Mp4(path) => Sink::Mp4(Mp4Sink::create(path, width, height, settings)?),
+            VideoOutput::Mp4(path) => {
+                Sink::Mp4(Box::new(Mp4Sink::create(path, width, height, settings)?))
+            }
             VideoOutput::Apng(path) => Sink::Apng(ApngSink::create(
                 path,
                 width,
