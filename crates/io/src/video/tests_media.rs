@@ -365,13 +365,38 @@ fn encode_speed_at_720p() {
     let secs = start.elapsed().as_secs_f64();
     let mut reader = Mp4Reader::open(&dir.path().join("hd.mp4")).unwrap();
     let start = std::time::Instant::now();
-    let mut worst = f64::INFINITY;
-    let mut t = 0;
+    let mut decoded = Vec::new();
     while let Some(img) = reader.next_frame().unwrap() {
-        worst = worst.min(psnr(&img.channels, &frames[t]));
-        t += 1;
+        decoded.push(img);
     }
     let read_secs = start.elapsed().as_secs_f64();
+    let worst = decoded
+        .iter()
+        .zip(&frames)
+        .map(|(img, f)| psnr(&img.channels, f))
+        .fold(f64::INFINITY, f64::min);
+    // The colour conversions alone, to tell them from the codec.
+    let start = std::time::Instant::now();
+    let yuv = super::yuv::rgb_to_yuv420(w, h, &frames[0], (w, h));
+    let to_yuv = start.elapsed().as_secs_f64();
+    let planes = super::yuv::YuvPlanes {
+        y: &yuv.y,
+        u: &yuv.u,
+        v: &yuv.v,
+        y_stride: w,
+        c_stride: w / 2,
+        width: w,
+        height: h,
+    };
+    let lut = crate::image_file::srgb_decode_table(u8::MAX as u32);
+    let start = std::time::Instant::now();
+    super::yuv::yuv420_to_rgb(&planes, w, h, &lut).unwrap();
+    let to_rgb = start.elapsed().as_secs_f64();
+    println!(
+        "720p conversion: to YUV {:.1} ms, to RGB {:.1} ms",
+        to_yuv * 1e3,
+        to_rgb * 1e3
+    );
     println!(
         "720p: encode {:.1} frames/s, decode {:.1} frames/s, {} bytes ({:.2} Mbit/s), worst {worst:.1} dB",
         n as f64 / secs,
