@@ -29,9 +29,12 @@ fn make_clip(dir: &Path) -> (String, String) {
     std::fs::create_dir_all(dir.join("in")).unwrap();
     std::fs::create_dir_all(dir.join("depth")).unwrap();
     for f in 0..FRAMES {
+        // A grey checkerboard under smooth colour: 4:2:0 video halves the chroma's
+        // resolution, so sharp colour edges are the codec's loss, not the renderer's.
         let photo = image::RgbImage::from_fn(W, H, |x, y| {
             let check = (((x + 2 * f) / 6 + y / 6) % 2) as u8;
-            image::Rgb([40 + 170 * check, (x * 255 / W) as u8, (y * 255 / H) as u8])
+            let v = 40 + 150 * check;
+            image::Rgb([v + (x * 60 / W) as u8, v + 20, v + (y * 60 / H) as u8])
         });
         let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(W, H, |x, y| {
             image::Luma([depth_mm(f, x, y)])
@@ -87,12 +90,19 @@ fn psnr(a: &[u8], b: &[u8]) -> f64 {
 fn ffprobe(path: &Path) -> Option<serde_json::Value> {
     let out = std::process::Command::new("ffprobe")
         .args(["-v", "error", "-select_streams", "v:0", "-count_frames"])
-        .args(["-show_entries", "stream=codec_name,width,height,r_frame_rate,nb_read_frames,pix_fmt"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,r_frame_rate,nb_read_frames,pix_fmt",
+        ])
         .args(["-of", "json"])
         .arg(path)
         .output()
         .ok()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     Some(v["streams"][0].clone())
 }
@@ -112,7 +122,10 @@ fn a_clip_with_depth_per_frame_becomes_h264_matching_vsi_render_frame_by_frame()
             assert_eq!(s["pix_fmt"], "yuv420p", "{s}");
             assert_eq!(s["r_frame_rate"], "24/1", "{s}");
             assert_eq!(s["nb_read_frames"], FRAMES.to_string(), "{s}");
-            assert_eq!((s["width"].as_u64(), s["height"].as_u64()), (Some(96), Some(64)));
+            assert_eq!(
+                (s["width"].as_u64(), s["height"].as_u64()),
+                (Some(96), Some(64))
+            );
         }
         None => eprintln!("note: no ffprobe on PATH; the MP4 is checked by vsi's own reader only"),
     }
@@ -177,7 +190,12 @@ fn sharded_runs_write_the_frames_of_the_unsharded_run_byte_for_byte() {
     let reader = vsi_io::video::Mp4Reader::open(&joined).unwrap();
     assert_eq!(reader.frame_count(), FRAMES as usize);
     // A range renders only its frames, named by their place in the clip.
-    video(&["--frames-range", "2:4", "-o", d.join("range/%04d.png").to_str().unwrap()]);
+    video(&[
+        "--frames-range",
+        "2:4",
+        "-o",
+        d.join("range/%04d.png").to_str().unwrap(),
+    ]);
     let mut names: Vec<String> = std::fs::read_dir(d.join("range"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -217,39 +235,130 @@ fn bad_clips_and_flags_exit_2_naming_the_frame_or_flag() {
         .unwrap();
     }
     let gap_pattern = gap.join("%04d.png");
-    let e = refused(&[&base[..], &["--frames", gap_pattern.to_str().unwrap(), "--distance-m", "2", "-o", out]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                gap_pattern.to_str().unwrap(),
+                "--distance-m",
+                "2",
+                "-o",
+                out,
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("0003"), "{e}");
     // Depth frames that do not match the clip's count.
-    let e = refused(&[&base[..], &["--frames", &frames, "--depth-frames", gap_pattern.to_str().unwrap(), "-o", out]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                &frames,
+                "--depth-frames",
+                gap_pattern.to_str().unwrap(),
+                "-o",
+                out,
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("--depth-frames"), "{e}");
     // No depth at all; a shard to an MP4; a .png without --apng.
     let e = refused(&[&base[..], &["--frames", &frames, "-o", out]].concat());
     assert!(e.contains("--depth-frames"), "{e}");
-    let e = refused(&[&base[..], &["--frames", &frames, "--depth-frames", &depth, "--shard", "0/2", "-o", out]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                &frames,
+                "--depth-frames",
+                &depth,
+                "--shard",
+                "0/2",
+                "-o",
+                out,
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("--shard"), "{e}");
     let png = d.join("x.png");
-    let e = refused(&[&base[..], &["--frames", &frames, "--depth-frames", &depth, "-o", png.to_str().unwrap()]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                &frames,
+                "--depth-frames",
+                &depth,
+                "-o",
+                png.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("--apng"), "{e}");
-    let e = refused(&[&base[..], &["--frames", &frames, "--distance-m", "2", "--fps", "0", "-o", out]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                &frames,
+                "--distance-m",
+                "2",
+                "--fps",
+                "0",
+                "-o",
+                out,
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("--fps"), "{e}");
     // A frame of another size.
     let sizes = d.join("sizes");
     std::fs::create_dir_all(&sizes).unwrap();
     std::fs::copy(frames.replace("%04d", "0001"), sizes.join("0001.png")).unwrap();
-    image::RgbImage::new(W + 2, H).save(sizes.join("0002.png")).unwrap();
-    let e = refused(&[&base[..], &["--frames", sizes.join("%04d.png").to_str().unwrap(), "--distance-m", "2", "-o", out]].concat());
+    image::RgbImage::new(W + 2, H)
+        .save(sizes.join("0002.png"))
+        .unwrap();
+    let e = refused(
+        &[
+            &base[..],
+            &[
+                "--frames",
+                sizes.join("%04d.png").to_str().unwrap(),
+                "--distance-m",
+                "2",
+                "-o",
+                out,
+            ],
+        ]
+        .concat(),
+    );
     assert!(e.contains("0002.png") && e.contains("98 x 64"), "{e}");
     // Writing into the clip's own frames.
-    let e = refused(&[&base[..], &["--frames", &frames, "--distance-m", "2", "-o", &frames]].concat());
+    let e = refused(
+        &[
+            &base[..],
+            &["--frames", &frames, "--distance-m", "2", "-o", &frames],
+        ]
+        .concat(),
+    );
     assert!(e.contains("input frames"), "{e}");
     assert!(!Path::new(out).exists() && !d.join("x.json").exists());
 }
 
-/// A card at 0.4 m on the left and a chart at 6 m on the right, both of fine stripes.
+/// A card at 0.4 m on the left and a chart at 6 m on the right, both of stripes 4 arcmin
+/// wide (at 1 arcmin per pixel).
 fn card_and_chart(dir: &Path) -> (PathBuf, PathBuf) {
     let (w, h) = (120u32, 48u32);
     let photo = image::RgbImage::from_fn(w, h, |x, _| {
-        let v = if (x / 2) % 2 == 0 { 230 } else { 20 };
+        let v = if (x / 4) % 2 == 0 { 230 } else { 20 };
         image::Rgb([v, v, v])
     });
     let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(w, h, |x, _| {
@@ -287,7 +396,16 @@ fn a_focus_pull_sharpens_the_near_card_and_blurs_the_far_chart_frame_by_frame() 
         .arg("--depth")
         .arg(&depth)
         .args(["--depth-unit", "mm", "--arcmin-per-px", "1"])
-        .args(["--from-m", "6", "--to-m", "0.4", "--seconds", "1", "--fps", "5"])
+        .args([
+            "--from-m",
+            "6",
+            "--to-m",
+            "0.4",
+            "--seconds",
+            "1",
+            "--fps",
+            "5",
+        ])
         .args(["--hold-s", "0.2", "--quiet", "-o"])
         .arg(&out)
         .assert()
@@ -301,20 +419,41 @@ fn a_focus_pull_sharpens_the_near_card_and_blurs_the_far_chart_frame_by_frame() 
         })
         .collect();
     assert!(!dir.path().join("pull/0007.png").exists());
-    assert_eq!(frames[0], frames[1], "the first hold repeats the first frame");
+    assert_eq!(
+        frames[0], frames[1],
+        "the first hold repeats the first frame"
+    );
     assert_eq!(frames[5], frames[6], "the last hold repeats the last frame");
     let near: Vec<f64> = frames.iter().map(|f| stripes(f, 8, 52)).collect();
     let far: Vec<f64> = frames.iter().map(|f| stripes(f, 68, 112)).collect();
-    for k in 1..6 {
-        assert!(near[k + 1] > near[k], "near card sharpens: {near:?}");
-        assert!(far[k + 1] < far[k], "far chart blurs: {far:?}");
+    // Stripes blurred away leave only 8-bit rounding, which need not fall further.
+    const FLAT: f64 = 4.0;
+    for k in 1..5 {
+        assert!(
+            near[k + 1] > near[k] || near[k + 1] < FLAT,
+            "near card sharpens: {near:?}"
+        );
+        assert!(
+            far[k + 1] < far[k] || far[k] < FLAT,
+            "far chart blurs: {far:?}"
+        );
     }
-    let sidecar: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(dir.path().join("pull/vsi-video.json")).unwrap(),
-    )
-    .unwrap();
+    assert!(
+        near[6] > 100.0 * FLAT && far[0] > 100.0 * FLAT,
+        "{near:?} {far:?}"
+    );
+    assert!(
+        near[0] < near[6] / 10.0 && far[6] < far[0] / 10.0,
+        "{near:?} {far:?}"
+    );
+    let sidecar: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("pull/vsi-video.json")).unwrap())
+            .unwrap();
     let last = &sidecar["frames"][6]["setting"];
-    assert!((last["fixate_D"].as_f64().unwrap() - 2.5).abs() < 1e-9, "{last}");
+    assert!(
+        (last["fixate_D"].as_f64().unwrap() - 2.5).abs() < 1e-9,
+        "{last}"
+    );
 }
 
 #[test]
@@ -331,7 +470,15 @@ fn pupil_and_morph_animations_write_every_frame_and_refuse_a_larger_pupil() {
             .args(["--seconds", "0.5", "--fps", "6", "--hold-s", "0", "--quiet"]);
     };
     let mut cmd = vsi();
-    cmd.args(["animate", "pupil", "normal", "--from-mm", "3", "--to-mm", "5"]);
+    cmd.args([
+        "animate",
+        "pupil",
+        "normal",
+        "--from-mm",
+        "3",
+        "--to-mm",
+        "5",
+    ]);
     common(&mut cmd);
     cmd.arg("-o").arg(&apng).assert().success();
     let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(
@@ -359,9 +506,21 @@ fn pupil_and_morph_animations_write_every_frame_and_refuse_a_larger_pupil() {
     assert!(rms[0] > rms[1] && rms[1] > rms[2], "{rms:?}");
 
     let mut cmd = vsi();
-    cmd.args(["animate", "pupil", "normal", "--from-mm", "3", "--to-mm", "9"]);
+    cmd.args([
+        "animate",
+        "pupil",
+        "normal",
+        "--from-mm",
+        "3",
+        "--to-mm",
+        "9",
+    ]);
     common(&mut cmd);
-    let out = cmd.arg("-o").arg(dir.path().join("no.mp4")).output().unwrap();
+    let out = cmd
+        .arg("-o")
+        .arg(dir.path().join("no.mp4"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("--to-mm 9"), "{e}");
@@ -376,7 +535,11 @@ fn the_cluster_examples_in_docs_are_well_formed() {
         .arg(root.join("slurm-array.sh"))
         .output()
         .unwrap();
-    assert!(bash.status.success(), "{}", String::from_utf8_lossy(&bash.stderr));
+    assert!(
+        bash.status.success(),
+        "{}",
+        String::from_utf8_lossy(&bash.stderr)
+    );
     // PyYAML, where the machine has it, checks the manifest's syntax.
     let yaml = std::process::Command::new("python3")
         .args(["-c", "import sys, yaml; docs = list(yaml.safe_load_all(open(sys.argv[1]))); assert [d['kind'] for d in docs] == ['Job', 'Job']"])

@@ -235,13 +235,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
 
     let decoded = read_image(&p.image)?;
     let (w, h) = (decoded.width, decoded.height);
-    let arcmin = view::picture_arcmin(
-        angular,
-        decoded.angular,
-        (w, h),
-        &p.image,
-        common.quiet,
-    )?;
+    let arcmin = view::picture_arcmin(angular, decoded.angular, (w, h), &p.image, common.quiet)?;
     common.sim.check_memory(w, h, 1)?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
     let depth = match (p.distance_m, &p.depth) {

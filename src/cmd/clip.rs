@@ -156,11 +156,7 @@ impl ClipOutput {
     }
 
     /// Finishes the writer, then writes the sidecar `json` (with the summary's figures).
-    pub fn finish(
-        &self,
-        writer: VideoWriter,
-        mut json: serde_json::Value,
-    ) -> Result<VideoSummary> {
+    pub fn finish(&self, writer: VideoWriter, mut json: serde_json::Value) -> Result<VideoSummary> {
         let summary = writer.finish().map_err(failure)?;
         json["frames_written"] = summary.frames.into();
         json["bytes"] = summary.bytes.into();
@@ -235,7 +231,9 @@ impl FrameBar {
 /// A `--frames-range A:B` (0-based, B excluded, either end may be left out) within `n`
 /// frames.
 pub fn frames_range(text: &str, n: usize) -> Result<std::ops::Range<usize>> {
-    let bad = || anyhow!("--frames-range {text:?}: give A:B, the frames from A to B-1 counted from 0 (A: or :B for the rest)");
+    let bad = || {
+        anyhow!("--frames-range {text:?}: give A:B, the frames from A to B-1 counted from 0 (A: or :B for the rest)")
+    };
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
     let parse = |s: &str, default: usize| -> Result<usize> {
         let s = s.trim();
@@ -250,7 +248,10 @@ pub fn frames_range(text: &str, n: usize) -> Result<std::ops::Range<usize>> {
         bail!("--frames-range {text:?}: the first frame must come before the end");
     }
     if b > n {
-        bail!("--frames-range {text:?}: the clip has {n} frames (0 to {})", n - 1);
+        bail!(
+            "--frames-range {text:?}: the clip has {n} frames (0 to {})",
+            n - 1
+        );
     }
     Ok(a..b)
 }

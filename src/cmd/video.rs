@@ -154,9 +154,7 @@ enum Depths {
 /// Lists a sequence, named by its flag in errors.
 fn list(flag: &str, text: &str) -> Result<(FramePattern, Vec<(u64, PathBuf)>)> {
     let pattern = FramePattern::parse(text).with_context(|| format!("{flag} {text:?}"))?;
-    let files = pattern
-        .list()
-        .with_context(|| format!("{flag} {text:?}"))?;
+    let files = pattern.list().with_context(|| format!("{flag} {text:?}"))?;
     Ok((pattern, files))
 }
 
@@ -189,7 +187,9 @@ impl Plan {
                     path: path.clone(),
                 }
             }
-            (None, None) => bail!("give the clip's colour frames: --frames 'in/%04d.png' or --input clip.mp4"),
+            (None, None) => {
+                bail!("give the clip's colour frames: --frames 'in/%04d.png' or --input clip.mp4")
+            }
         };
         let n = colour.len();
         let depths = match (&args.depth_frames, &args.depth, args.distance_m) {
@@ -235,8 +235,12 @@ impl Plan {
         if let VideoOutput::Sequence { pattern, .. } = &out.output {
             no_frame_overwritten(pattern, &selected, &colour, &depths)?;
         }
-        let reading =
-            DepthReading::new(&args.depth_unit, args.depth_scale, args.fill_holes, args.quiet)?;
+        let reading = DepthReading::new(
+            &args.depth_unit,
+            args.depth_scale,
+            args.fill_holes,
+            args.quiet,
+        )?;
         let angular = args.angular.angular()?;
         if angular.is_none() && matches!(colour, Colour::Mp4 { .. }) {
             bail!("an MP4 does not say its angular size: give --fov-deg, --arcmin-per-px, --focal-px, --focal-mm with --sensor-mm, or --display-ppi with --viewing-distance-m");
@@ -520,8 +524,8 @@ fn join(args: &JoinArgs) -> Result<()> {
     let mut frames: Vec<(u64, PathBuf)> = Vec::new();
     for part in &parts {
         let p = part.join(file);
-        let pattern = FramePattern::parse(&p.to_string_lossy())
-            .with_context(|| format!("{text:?}"))?;
+        let pattern =
+            FramePattern::parse(&p.to_string_lossy()).with_context(|| format!("{text:?}"))?;
         frames.extend(pattern.list_sparse().with_context(|| format!("{text:?}"))?);
     }
     frames.sort();

@@ -125,7 +125,10 @@ mod tests {
         let a = wavefront(&[(2, 0, 1.0), (3, 1, 0.2)], 6.0, 555.0);
         let b = wavefront(&[(2, 0, -0.5), (4, 0, 0.1)], 6.0, 555.0);
         let m = Morph::new(&a, &b).unwrap();
-        assert_eq!(m.at(0.0).unwrap().coefficient_of(Mode::new(3, 1).unwrap()), 0.2);
+        assert_eq!(
+            m.at(0.0).unwrap().coefficient_of(Mode::new(3, 1).unwrap()),
+            0.2
+        );
         let mid = m.at(0.5).unwrap();
         assert!((mid.coefficient_of(Mode::new(2, 0).unwrap()) - 0.25).abs() < 1e-12);
         assert!((mid.coefficient_of(Mode::new(4, 0).unwrap()) - 0.05).abs() < 1e-12);
@@ -156,7 +159,10 @@ mod tests {
         let m = Morph::new(&a, &b).unwrap();
         let rx = |w: &Wavefront| PowerVector::from_wavefront(w, RefractionMethod::Zernike).m_d;
         let shift = refraction_shift_d(555.0, 840.0);
-        assert!(shift < -0.5, "555 nm is focused in front of 840 nm: {shift}");
+        assert!(
+            shift < -0.5,
+            "555 nm is focused in front of 840 nm: {shift}"
+        );
         assert!((rx(m.end()) - rx(&b) - shift).abs() < 1e-9);
         assert_eq!(m.end().wavelength_nm(), 555.0);
     }

@@ -267,6 +267,25 @@ impl FramePattern {
     /// more than [`MAX_FRAMES`]; in a folder, images of more than one kind, an image without a
     /// number in its name, or two images of one number.
     pub fn list(&self) -> Result<Vec<(u64, PathBuf)>, VideoError> {
+        let frames = self.list_sparse()?;
+        for pair in frames.windows(2) {
+            let ((before, before_path), (after, _)) = (&pair[0], &pair[1]);
+            if after - before > 1 {
+                let missing = before + 1;
+                return Err(VideoError::MissingFrame {
+                    frame: missing,
+                    path: self.guess_path(missing, before_path),
+                    before: *before,
+                    after: *after,
+                });
+            }
+        }
+        Ok(frames)
+    }
+
+    /// The frames on disk, sorted by index, as [`FramePattern::list`] finds them but with
+    /// gaps allowed: one shard of a run holds every N-th frame.
+    pub fn list_sparse(&self) -> Result<Vec<(u64, PathBuf)>, VideoError> {
         let found = match &self.kind {
             Kind::Printf {
                 prefix,
@@ -286,20 +305,7 @@ impl FramePattern {
                 count: found.len(),
             });
         }
-        let frames: Vec<(u64, PathBuf)> = found.into_iter().collect();
-        for pair in frames.windows(2) {
-            let ((before, before_path), (after, _)) = (&pair[0], &pair[1]);
-            if after - before > 1 {
-                let missing = before + 1;
-                return Err(VideoError::MissingFrame {
-                    frame: missing,
-                    path: self.guess_path(missing, before_path),
-                    before: *before,
-                    after: *after,
-                });
-            }
-        }
-        Ok(frames)
+        Ok(found.into_iter().collect())
     }
 
     fn list_printf(
