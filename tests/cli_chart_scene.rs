@@ -275,8 +275,16 @@ fn demo_writes_a_gallery_whose_pictures_all_exist() {
         assert!(out.join(name).exists(), "{name} is missing");
         count += 1;
     }
-    // Chart and street, then PSF, chart and street for each of the seven eyes.
-    assert_eq!(count, 2 + 3 * 7);
+    // Chart, street and the focus pull, then PSF, chart and street for each of the seven eyes.
+    assert_eq!(count, 3 + 3 * 7);
+    // The focus pull is an animated PNG with every frame.
+    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(out.join("focus-pull.apng")).unwrap(),
+    ))
+    .unwrap();
+    assert!(decoder.is_apng().unwrap());
+    use image::AnimationDecoder;
+    assert_eq!(decoder.apng().unwrap().into_frames().count(), 20);
     for label in [
         "Aberration-free",
         "Keratoconus",

@@ -98,7 +98,7 @@ pub enum Ease {
 
 impl Ease {
     /// Eased position of linear position `u` (0 to 1).
-    fn at(self, u: f64) -> f64 {
+    pub fn at(self, u: f64) -> f64 {
         match self {
             Ease::Linear => u,
             Ease::Smooth => 0.5 - 0.5 * (std::f64::consts::PI * u).cos(),
@@ -166,10 +166,94 @@ pub struct MorphArgs {
 }
 
 /// One distinct frame: its eased position and the simulator that renders it.
-struct Step {
+pub struct Step {
     position: f64,
     setting: serde_json::Value,
     simulator: Simulator,
+}
+
+/// Renders `steps` of `image` with `depth` into `writer`, the first and last `hold` more
+/// times (rendered once), calling `frame` after each frame; returns each frame's record.
+pub fn play(
+    steps: &[Step],
+    image: &LinearImage,
+    depth: &DepthMap,
+    hold: usize,
+    writer: &mut vsi_io::video::VideoWriter,
+    frame: &dyn Fn(),
+) -> Result<Vec<serde_json::Value>> {
+    let mut frames_json = Vec::new();
+    let mut index = 0u64;
+    let last = steps.len() - 1;
+    for (k, step) in steps.iter().enumerate() {
+        let r = step
+            .simulator
+            .render(image, depth, &Silent)
+            .map_err(flag_error)
+            .with_context(|| format!("frame {index}"))?;
+        // The end pictures stand still for the holds.
+        let copies = if k == 0 || k == last { hold + 1 } else { 1 };
+        for c in 0..copies {
+            let meta = clip::frame_meta(index, image.arcmin_per_px());
+            writer.push(index, r.image.channels(), &meta)?;
+            frames_json.push(serde_json::json!({
+                "frame": index,
+                "position": step.position,
+                "setting": step.setting,
+                "hold": copies > 1 && !(k == 0 && c == hold || k == last && c == 0),
+                "planes": r.planes_d.len(),
+                "seconds_psf": if c == 0 { r.seconds_psf } else { 0.0 },
+                "seconds_layers": if c == 0 { r.seconds_layers } else { 0.0 },
+            }));
+            index += 1;
+            frame();
+        }
+    }
+    Ok(frames_json)
+}
+
+/// The steps of a focus pull of `eye` from vergence `from_d` to `to_d` (diopters) at the
+/// eased `positions`, with `base`'s options and `age_years` for the amplitude.
+pub fn focus_pull(
+    eye: &Eye,
+    base: &SimulateOptions,
+    (from_d, to_d): (f64, f64),
+    age_years: Option<f64>,
+    positions: &[f64],
+) -> Result<Vec<Step>> {
+    positions
+        .iter()
+        .map(|&s| {
+            let v = from_d + s * (to_d - from_d);
+            let distance_m = if v == 0.0 { f64::INFINITY } else { 1.0 / v };
+            let opts = SimulateOptions {
+                accommodation: Accommodation::Fixate {
+                    distance_m,
+                    age_years,
+                },
+                ..base.clone()
+            };
+            let simulator = Simulator::new(eye, &opts)
+                .map_err(flag_error)
+                .with_context(|| format!("eye {:?}", eye.name))?;
+            Ok(Step {
+                position: s,
+                setting: serde_json::json!({
+                    "fixate_m": if v == 0.0 { None } else { Some(distance_m) },
+                    "fixate_D": v,
+                    "accommodation_D": simulator.optics().accommodation_d,
+                }),
+                simulator,
+            })
+        })
+        .collect()
+}
+
+/// The eased positions of `moving` frames (0 to 1).
+pub fn positions(ease: Ease, moving: usize) -> Vec<f64> {
+    (0..moving)
+        .map(|k| ease.at(k as f64 / (moving - 1) as f64))
+        .collect()
 }
 
 /// A fixation distance flag as a vergence (diopters), checked.
@@ -228,9 +312,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         view::flat_diopters(m)?;
     }
     let angular = p.angular.angular()?;
-    let positions: Vec<f64> = (0..moving)
-        .map(|k| t.ease.at(k as f64 / (moving - 1) as f64))
-        .collect();
+    let positions = positions(t.ease, moving);
     let steps = steps(cmd, common, &positions)?;
 
     let decoded = read_image(&p.image)?;
@@ -246,32 +328,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
 
     let bar = FrameBar::new(common.quiet, total);
     let mut writer = out.create(w, h, total)?;
-    let mut frames_json = Vec::new();
-    let mut index = 0u64;
-    let last = steps.len() - 1;
-    for (k, step) in steps.iter().enumerate() {
-        let r = step
-            .simulator
-            .render(&image, &depth, &Silent)
-            .map_err(flag_error)
-            .with_context(|| format!("frame {index}"))?;
-        // The end pictures stand still for the holds.
-        let copies = if k == 0 || k == last { hold + 1 } else { 1 };
-        for c in 0..copies {
-            writer.push(index, r.image.channels(), &clip::frame_meta(index, arcmin))?;
-            frames_json.push(serde_json::json!({
-                "frame": index,
-                "position": step.position,
-                "setting": step.setting,
-                "hold": copies > 1 && !(k == 0 && c == hold || k == last && c == 0),
-                "planes": r.planes_d.len(),
-                "seconds_psf": if c == 0 { r.seconds_psf } else { 0.0 },
-                "seconds_layers": if c == 0 { r.seconds_layers } else { 0.0 },
-            }));
-            index += 1;
-            bar.frame();
-        }
-    }
+    let frames_json = play(&steps, &image, &depth, hold, &mut writer, &|| bar.frame())?;
     let fps_run = bar.finish(total);
     let first = &steps[0].simulator;
     let json = serde_json::json!({
@@ -337,30 +394,7 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
                 _ => None,
             };
             let eye = resolve(&a.eye)?;
-            positions
-                .iter()
-                .map(|&s| {
-                    let v = from + s * (to - from);
-                    let distance_m = if v == 0.0 { f64::INFINITY } else { 1.0 / v };
-                    let opts = SimulateOptions {
-                        accommodation: Accommodation::Fixate {
-                            distance_m,
-                            age_years,
-                        },
-                        ..base.clone()
-                    };
-                    let simulator = simulator(&eye, &opts)?;
-                    Ok(Step {
-                        position: s,
-                        setting: serde_json::json!({
-                            "fixate_m": if v == 0.0 { None } else { Some(distance_m) },
-                            "fixate_D": v,
-                            "accommodation_D": simulator.optics().accommodation_d,
-                        }),
-                        simulator,
-                    })
-                })
-                .collect()
+            focus_pull(&eye, &base, (from, to), age_years, positions)
         }
         AnimateCommand::Pupil(a) => {
             if sim.pupil_mm.is_some() {

@@ -24,6 +24,14 @@ const CHART_SEED: u64 = 2026;
 const PSF_SIZE: usize = 121;
 /// Scale of the contact sheet's chart thumbnails (output pixels per chart pixel, 1/n).
 const CONTACT_REDUCE: usize = 3;
+/// The focus-pull animation: a presbyope (amplitude 0.5 D at 60) looks from the
+/// end of the street to the ticket in their hand; focus reaches 2 m and stops there.
+const PULL_PRESET: &str = "normal";
+const PULL_AGE_YEARS: f64 = 60.0;
+const PULL_TO_M: f64 = 0.5;
+const PULL_FPS: f64 = 8.0;
+const PULL_MOVING_FRAMES: usize = 12;
+const PULL_HOLD_FRAMES: usize = 4;
 
 /// Write the demo gallery: charts and a street scene seen by several eyes, with their PSFs.
 #[derive(Debug, clap::Args)]
@@ -249,6 +257,14 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         println!("{:<40} {:.1} s", e.label, t.elapsed().as_secs_f64());
     }
 
+    let t = Instant::now();
+    let pull_frames = focus_pull(dir, &street_linear, &street_depth)?;
+    println!(
+        "{:<40} {:.1} s",
+        "Focus pull (animated PNG)",
+        t.elapsed().as_secs_f64()
+    );
+
     let (contact, cw2, ch2) = contact_sheet(&thumbs, cw, ch);
     super::output::write_rgb(
         &dir.join("contact.png"),
@@ -257,7 +273,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         &contact,
         (CONTACT_REDUCE as f64) * CHART_ARCMIN_PER_PX,
     )?;
-    let html = index_html(&rows, &drawn, &street);
+    let html = index_html(&rows, &drawn, &street, pull_frames);
     vsi_io::write_bytes_atomic(&dir.join("index.html"), html.as_bytes())
         .map_err(|e| anyhow::Error::new(crate::exit::Failure(e.to_string())))?;
     super::output::commit(tx)?;
@@ -268,6 +284,41 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         dir.join("index.html").display()
     );
     Ok(())
+}
+
+/// Writes `focus-pull.apng`: the street as a presbyope's focus moves from infinity to the
+/// ticket ([`PULL_AGE_YEARS`]); returns its number of frames.
+fn focus_pull(dir: &Path, image: &render::LinearImage, depth: &render::DepthMap) -> Result<usize> {
+    let eye = optics::presets::preset(PULL_PRESET)
+        .with_context(|| format!("preset {PULL_PRESET} is missing"))?
+        .eye();
+    let positions = super::animate::positions(super::animate::Ease::Smooth, PULL_MOVING_FRAMES);
+    let steps = super::animate::focus_pull(
+        &eye,
+        &render::SimulateOptions::default(),
+        (0.0, 1.0 / PULL_TO_M),
+        Some(PULL_AGE_YEARS),
+        &positions,
+    )?;
+    let frames = PULL_MOVING_FRAMES + 2 * PULL_HOLD_FRAMES;
+    let output = vsi_io::video::VideoOutput::Apng(dir.join("focus-pull.apng"));
+    let settings = vsi_io::video::EncodeSettings {
+        fps: PULL_FPS,
+        bitrate_bps: None,
+        png_depth: vsi_io::image_file::PngDepth::Eight,
+    };
+    let mut writer = vsi_io::video::VideoWriter::create(
+        &output,
+        image.width(),
+        image.height(),
+        frames,
+        &settings,
+    )?;
+    super::animate::play(&steps, image, depth, PULL_HOLD_FRAMES, &mut writer, &|| {})?;
+    writer
+        .finish()
+        .map_err(|e| anyhow::Error::new(crate::exit::Failure(e.to_string())))?;
+    Ok(frames)
 }
 
 /// The chart simulations side by side (first four, then the rest in a second row), reduced.
@@ -304,7 +355,12 @@ fn contact_sheet(thumbs: &[[Vec<f32>; 3]], w: usize, h: usize) -> ([Vec<f32>; 3]
     (out, sw, sh)
 }
 
-fn index_html(rows: &[EyeRow], drawn: &chart::Chart, street: &scene::Scene) -> String {
+fn index_html(
+    rows: &[EyeRow],
+    drawn: &chart::Chart,
+    street: &scene::Scene,
+    pull_frames: usize,
+) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -330,7 +386,19 @@ chart's distance, {a:.2} arcmin per pixel, shown relative to its peak. Refractio
 sphero-cylinder over the pupil; RMS over the pupil used, piston excluded.</p>
 <div class="pics"><figure><img src="chart.png" width="{cw}"><figcaption>The chart as drawn</figcaption></figure>
 <figure><img src="street.png" width="{sw}"><figcaption>The street as drawn (depth in street-depth.exr)</figcaption></figure></div>
+<div class="eye"><h2>Focus pull: a {age}-year-old looks from the street to the ticket in their hand</h2>
+<p class="note">The normal-population eye, relaxed for the far end of the street, fixates nearer and nearer
+until the ticket {to} m away ({pull} frames at {fps} frames per second, <code>vsi animate focus-pull</code>).
+At {age} the amplitude of accommodation is {amp} D (Hofstetter's average, 18.5 - 0.3 x age): focus
+reaches about {reach} m and stops there, so the sign and the pole sharpen while the ticket stays blurred.</p>
+<figure><img src="focus-pull.apng" width="{sw}"><figcaption>Focus pull (animated PNG)</figcaption></figure></div>
 "#,
+        age = PULL_AGE_YEARS,
+        to = PULL_TO_M,
+        pull = pull_frames,
+        fps = PULL_FPS,
+        amp = render::accommodation::amplitude_d(PULL_AGE_YEARS),
+        reach = 1.0 / render::accommodation::amplitude_d(PULL_AGE_YEARS),
         cw = drawn.width(),
         chh = drawn.height(),
         a = drawn.arcmin_per_px(),

@@ -112,7 +112,10 @@ pub struct JoinArgs {
 /// Where the colour frames come from.
 enum Colour {
     Frames(Vec<(u64, PathBuf)>),
-    Mp4 { reader: Mp4Reader, path: PathBuf },
+    Mp4 {
+        reader: Box<Mp4Reader>,
+        path: PathBuf,
+    },
 }
 
 impl Colour {
@@ -183,7 +186,7 @@ impl Plan {
             (None, Some(path)) => {
                 files.input("--input", path);
                 Colour::Mp4 {
-                    reader: Mp4Reader::open(path)?,
+                    reader: Box::new(Mp4Reader::open(path)?),
                     path: path.clone(),
                 }
             }
