@@ -133,13 +133,25 @@ impl Mp4Sink {
             None => config.qp(QpRange::new(QP_FLOOR, DEFAULT_MAX_QP)),
             Some(_) => config,
         };
-        let encoder =
+        let mut encoder =
             Encoder::with_api_config(OpenH264API::from_source(), config).map_err(|e| {
                 VideoError::Format {
                     path: path.to_path_buf(),
                     what: format!("cannot start the H.264 encoder: {e}"),
                 }
             })?;
+        // OpenH264 checks its settings at the first frame and warns on stderr that a bit rate
+        // cannot be held without skipping frames (they are never skipped, on purpose); the
+        // crate quiets its log only after that check, so it is quieted here, before it.
+        let mut quiet = openh264_sys2::WELS_LOG_QUIET as u32;
+        // SAFETY: the encoder is alive; TRACE_LEVEL takes a pointer to a 32-bit level and is
+        // accepted before initialisation.
+        unsafe {
+            encoder.raw_api().set_option(
+                openh264_sys2::ENCODER_OPTION_TRACE_LEVEL,
+                (&mut quiet as *mut u32).cast(),
+            );
+        }
         Ok(Mp4Sink {
             path: path.to_path_buf(),
             encoder,
