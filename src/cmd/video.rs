@@ -6,9 +6,9 @@
 //! frame by it, so the parts of a sharded run join into the clip an unsharded run writes.
 //! Every eye is one simulator for the whole clip: frames with the same optics and sampling
 //! share its PSFs. With a depth map per frame, the simulators first compute the PSFs of every
-//! plane between the clip's farthest and nearest depth ([`render::Simulator::prepare`]), so
-//! that a frame's pixels do not depend on which frames were rendered before it: a shard's
-//! frames are byte for byte those of the whole run.
+//! plane any frame of the clip uses ([`render::Simulator::prepare`]), so that a frame's pixels
+//! do not depend on which frames were rendered before it: a shard's frames are byte for byte
+//! those of the whole run.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -291,20 +291,30 @@ fn no_frame_overwritten(
     Ok(())
 }
 
-/// The farthest and nearest depth (diopters) of every depth frame of the clip.
-fn depth_span(
+/// The depth planes each simulator uses over every depth frame of the clip.
+fn clip_planes(
     files: &[(u64, PathBuf)],
     reading: &DepthReading,
     (w, h): (usize, usize),
+    sims: &[render::Simulator],
     bar: &FrameBar,
-) -> Result<(f64, f64)> {
-    let mut span = (f64::INFINITY, f64::NEG_INFINITY);
+) -> Result<Vec<Vec<f64>>> {
+    let mut planes = vec![Vec::new(); sims.len()];
     for (i, (_, path)) in files.iter().enumerate() {
-        bar.message(&format!("depth range, frame {i}"));
-        let (far, near) = reading.read(path, w, h)?.range();
-        span = (span.0.min(far as f64), span.1.max(near as f64));
+        bar.message(&format!("depth planes, frame {i}"));
+        let depth = reading.read(path, w, h)?;
+        for (p, sim) in planes.iter_mut().zip(sims) {
+            let used = sim
+                .plan(&depth)
+                .map_err(flag_error)
+                .with_context(|| format!("{}", path.display()))?;
+            p.extend(used);
+            // Kept sorted and unique as it grows, so its size stays that of the clip's planes.
+            p.sort_by(f64::total_cmp);
+            p.dedup();
+        }
     }
-    Ok(span)
+    Ok(planes)
 }
 
 /// Runs `vsi video`.
@@ -342,10 +352,10 @@ pub fn run(args: &VideoArgs) -> Result<()> {
                 args.sim.check_memory(w, h, sims.len())?;
                 match &plan.depths {
                     Depths::Frames(files) => {
-                        let (far, near) = depth_span(files, &plan.reading, (w, h), &bar)?;
+                        let planes = clip_planes(files, &plan.reading, (w, h), sims, &bar)?;
                         bar.message("PSFs");
-                        for sim in sims {
-                            sim.prepare(far, near, arcmin, &Silent).map_err(flag_error)?;
+                        for (sim, planes) in sims.iter().zip(&planes) {
+                            sim.prepare(planes, arcmin, &Silent).map_err(flag_error)?;
                         }
                     }
                     Depths::One(path) => fixed_depth = Some(plan.reading.read(path, w, h)?),

@@ -5,7 +5,7 @@
 //! simulator, as `vsi video` sends a clip. The baseline is the bound the clip should stay
 //! under: N times the first frame's layer time plus its PSF time, measured in the same run.
 //! A second clip also moves its depth map with the picture (a depth map per frame) and is
-//! prepared first over the clip's depth range (`Simulator::prepare`), as `vsi video
+//! prepared first with the planes of all its frames (`Simulator::prepare`), as `vsi video
 //! --depth-frames` does.
 
 #[path = "scene.rs"]
@@ -69,10 +69,10 @@ fn main() {
             let sim = Simulator::new(&eye, &SimulateOptions::default()).unwrap();
             let start = Instant::now();
             if moving_depth {
-                // The panned depth maps span the same range as the first.
-                let (far, near) = depth.range();
-                sim.prepare(far as f64, near as f64, img.arcmin_per_px(), &Silent)
-                    .unwrap();
+                let planes: Vec<f64> = (0..frames)
+                    .flat_map(|k| sim.plan(&panned_depth(&depth, k)).unwrap())
+                    .collect();
+                sim.prepare(&planes, img.arcmin_per_px(), &Silent).unwrap();
             }
             let prepared_s = start.elapsed().as_secs_f64();
             let mut first = None;

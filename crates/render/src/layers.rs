@@ -55,7 +55,7 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
 /// Every plane of the grid `k * spacing_d` from the one at or before `far_d` to the one at
 /// or after `near_d` (diopters, far to near). Each plane is `k * spacing_d` for a whole `k`
 /// whatever the range, so that pictures with different depth ranges share planes exactly.
-pub fn grid_planes(far_d: f64, near_d: f64, spacing_d: f64) -> Vec<f64> {
+fn grid_planes(far_d: f64, near_d: f64, spacing_d: f64) -> Vec<f64> {
     // A depth within this fraction of a spacing of a grid plane is on it: rounding in the
     // f32 depth map must not add a plane that holds nothing.
     const ON_PLANE: f64 = 1e-6;

@@ -287,36 +287,49 @@ impl Simulator {
         Ok(())
     }
 
-    /// Computes, before any picture, the PSFs of every plane of the grid from `far_d` to
-    /// `near_d` (diopters) at `arcmin_per_px`, and returns how many planes that is.
+    /// Computes, before any picture, the PSFs of `planes_d` (diopters, each a plane that
+    /// [`Simulator::plan`] gave for some picture, in any order, repeats allowed) at
+    /// `arcmin_per_px`, and returns how many planes that is.
     ///
     /// A plane's PSF can depend on which planes it was computed with (they share a Fourier
     /// sampling fine enough for the most defocused of them, and one method). The frames of a
-    /// clip whose depth ranges differ would so get PSFs that depend on the order the frames
-    /// come in; after `prepare` with the clip's whole range, every frame takes its planes
-    /// from one set, and a frame renders to the same bytes alone or in any run of frames.
+    /// clip whose depths differ would so get PSFs that depend on the order the frames come
+    /// in; after `prepare` with the planes of all the clip's frames, every frame takes its
+    /// planes from one set, and a frame renders to the same bytes alone or in any run of
+    /// frames.
     pub fn prepare(
         &self,
-        far_d: f64,
-        near_d: f64,
+        planes_d: &[f64],
         arcmin_per_px: f64,
         progress: &dyn Progress,
     ) -> Result<usize, SimulateError> {
-        if near_d > MAX_VERGENCE_D {
+        let mut planes: Vec<f64> = planes_d.to_vec();
+        planes.sort_by(f64::total_cmp);
+        planes.dedup();
+        let (Some(&far_d), Some(&near_d)) = (planes.first(), planes.last()) else {
+            return Ok(0);
+        };
+        if near_d > MAX_VERGENCE_D || !far_d.is_finite() {
             return Err(SimulateError::Setting {
                 field: "depth",
-                value: near_d,
-                expected: format!("must be at most {MAX_VERGENCE_D} D"),
+                value: if far_d.is_finite() { near_d } else { far_d },
+                expected: format!("planes must be 0 to {MAX_VERGENCE_D} D"),
             });
         }
-        self.check_span(far_d, near_d)?;
-        let planes_d = crate::layers::grid_planes(far_d, near_d, self.resolution.optics.spacing_d);
-        let total = planes_d.len();
+        if planes.len() > MAX_PLANES {
+            return Err(SimulateError::TooManyPlanes {
+                far_d,
+                near_d,
+                planes: planes.len(),
+                spacing_d: self.resolution.optics.spacing_d,
+            });
+        }
+        let total = planes.len();
         progress.update(Phase::Psfs, 0, total);
         self.lock().planes(
             &self.eye,
             &self.resolution,
-            &planes_d,
+            &planes,
             arcmin_per_px,
             &|done| progress.update(Phase::Psfs, done, total),
             &|| progress.cancelled(),
