@@ -553,3 +553,151 @@ fn the_cluster_examples_in_docs_are_well_formed() {
         Err(_) => eprintln!("note: no python3; the manifest's syntax is not checked"),
     }
 }
+
+#[test]
+fn join_takes_the_rate_from_the_sidecars_and_refuses_stale_or_missing_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for i in 0..2 {
+        video(&[
+            "--fps",
+            "25",
+            "--shard",
+            &format!("{i}/2"),
+            "-o",
+            d.join(format!("part-{i}/%04d.png")).to_str().unwrap(),
+        ]);
+    }
+    let join = |out: &Path| {
+        vsi()
+            .args(["video", "join"])
+            .arg(d.join("part-*/%04d.png"))
+            .args(["--quiet", "-o"])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let ok = d.join("ok.mp4");
+    assert!(join(&ok).status.success());
+    let reader = vsi_io::video::Mp4Reader::open(&ok).unwrap();
+    assert!((reader.fps() - 25.0).abs() < 1e-9, "the parts' 25 frames/s");
+    // A frame file no sidecar records: left over from another run.
+    std::fs::copy(d.join("part-0/0000.png"), d.join("part-0/0006.png")).unwrap();
+    let out = join(&d.join("stale.mp4"));
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("0006.png") && e.contains("sidecar"), "{e}");
+    std::fs::remove_file(d.join("part-0/0006.png")).unwrap();
+    // The clip's last frame gone.
+    std::fs::remove_file(d.join("part-1/0005.png")).unwrap();
+    let out = join(&d.join("short.mp4"));
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("frame 5"), "{e}");
+    assert!(!d.join("stale.mp4").exists() && !d.join("short.mp4").exists());
+}
+
+#[test]
+fn mp4_from_ffmpeg_is_read_without_b_frames_and_refused_with_the_way_out_with_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let make = |name: &str, extra: &[&str]| {
+        std::process::Command::new("ffmpeg")
+            .args([
+                "-v",
+                "error",
+                "-y",
+                "-f",
+                "lavfi",
+                "-i",
+                "testsrc2=size=96x64:rate=10",
+            ])
+            .args(["-t", "0.6", "-pix_fmt", "yuv420p", "-c:v", "libx264"])
+            .args(extra)
+            .arg(d.join(name))
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !make("plain.mp4", &["-bf", "0"]) || !make("bframes.mp4", &["-bf", "3"]) {
+        eprintln!("note: no ffmpeg with libx264 on PATH; MP4 from another encoder not tested");
+        return;
+    }
+    let out = d.join("seen.mp4");
+    vsi()
+        .args(["video", "normal", "--mono", "--input"])
+        .arg(d.join("plain.mp4"))
+        .args(["--distance-m", "2", "--fov-deg", "20", "--quiet", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(
+        vsi_io::video::Mp4Reader::open(&out).unwrap().frame_count(),
+        6
+    );
+    let e = refused(&[
+        "video",
+        "normal",
+        "--input",
+        d.join("bframes.mp4").to_str().unwrap(),
+        "--distance-m",
+        "2",
+        "--fov-deg",
+        "20",
+        "-o",
+        d.join("no.mp4").to_str().unwrap(),
+    ]);
+    assert!(e.contains("B-frames") && e.contains("-bf 0"), "{e}");
+}
+
+#[test]
+fn a_presbyopes_focus_pull_repeats_the_frames_past_its_amplitude_instead_of_rendering_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let (photo, depth) = card_and_chart(dir.path());
+    vsi()
+        .args([
+            "animate",
+            "focus-pull",
+            "normal",
+            "--mono",
+            "--age",
+            "60",
+            "--image",
+        ])
+        .arg(&photo)
+        .arg("--depth")
+        .arg(&depth)
+        .args([
+            "--depth-unit",
+            "mm",
+            "--arcmin-per-px",
+            "1",
+            "--ease",
+            "linear",
+        ])
+        .args([
+            "--from-m",
+            "inf",
+            "--to-m",
+            "0.25",
+            "--seconds",
+            "1",
+            "--fps",
+            "5",
+        ])
+        .args(["--hold-s", "0", "--quiet", "-o"])
+        .arg(dir.path().join("old/%04d.png"))
+        .assert()
+        .success();
+    let sidecar: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("old/vsi-video.json")).unwrap())
+            .unwrap();
+    let frames = sidecar["frames"].as_array().unwrap();
+    // Fixation 0, 1, 2, 3, 4 D; at 60 the eye accommodates at most 0.5 D.
+    let repeats: Vec<bool> = frames
+        .iter()
+        .map(|f| f["repeats_previous"].as_bool().unwrap())
+        .collect();
+    assert_eq!(repeats, [false, false, true, true, true], "{sidecar}");
+    let png = |f: usize| rgb8(&dir.path().join(format!("old/{f:04}.png")));
+    assert!(png(1) == png(4) && png(0) != png(1));
+}

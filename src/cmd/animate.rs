@@ -170,6 +170,9 @@ pub struct Step {
     position: f64,
     setting: serde_json::Value,
     simulator: Simulator,
+    /// The optics are the previous step's (a presbyope's accommodation at its limit): the
+    /// previous picture is shown again, not rendered again.
+    repeat: bool,
 }
 
 /// Renders `steps` of `image` with `depth` into `writer`, the first and last `hold` more
@@ -185,12 +188,17 @@ pub fn play(
     let mut frames_json = Vec::new();
     let mut index = 0u64;
     let last = steps.len() - 1;
+    let mut previous: Option<render::Simulation> = None;
     for (k, step) in steps.iter().enumerate() {
-        let r = step
-            .simulator
-            .render(image, depth, &Silent)
-            .map_err(flag_error)
-            .with_context(|| format!("frame {index}"))?;
+        let rendered = match previous.take() {
+            Some(p) if step.repeat => p,
+            _ => step
+                .simulator
+                .render(image, depth, &Silent)
+                .map_err(flag_error)
+                .with_context(|| format!("frame {index}"))?,
+        };
+        let r = previous.insert(rendered);
         // The end pictures stand still for the holds.
         let copies = if k == 0 || k == last { hold + 1 } else { 1 };
         for c in 0..copies {
@@ -202,8 +210,9 @@ pub fn play(
                 "setting": step.setting,
                 "hold": copies > 1 && !(k == 0 && c == hold || k == last && c == 0),
                 "planes": r.planes_d.len(),
-                "seconds_psf": if c == 0 { r.seconds_psf } else { 0.0 },
-                "seconds_layers": if c == 0 { r.seconds_layers } else { 0.0 },
+                "repeats_previous": c > 0 || step.repeat,
+                "seconds_psf": if c == 0 && !step.repeat { r.seconds_psf } else { 0.0 },
+                "seconds_layers": if c == 0 && !step.repeat { r.seconds_layers } else { 0.0 },
             }));
             index += 1;
             frame();
@@ -221,6 +230,7 @@ pub fn focus_pull(
     age_years: Option<f64>,
     positions: &[f64],
 ) -> Result<Vec<Step>> {
+    let mut last_accommodation = None;
     positions
         .iter()
         .map(|&s| {
@@ -236,14 +246,16 @@ pub fn focus_pull(
             let simulator = Simulator::new(eye, &opts)
                 .map_err(flag_error)
                 .with_context(|| format!("eye {:?}", eye.name))?;
+            let a = simulator.optics().accommodation_d;
             Ok(Step {
                 position: s,
                 setting: serde_json::json!({
                     "fixate_m": if v == 0.0 { None } else { Some(distance_m) },
                     "fixate_D": v,
-                    "accommodation_D": simulator.optics().accommodation_d,
+                    "accommodation_D": a,
                 }),
                 simulator,
+                repeat: last_accommodation.replace(a) == Some(a),
             })
         })
         .collect()
@@ -291,8 +303,13 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     if !(t.hold_s.is_finite() && (0.0..=MAX_SECONDS).contains(&t.hold_s)) {
         bail!("--hold-s must be 0 to {MAX_SECONDS}, got {}", t.hold_s);
     }
-    // At least the two ends.
-    let moving = ((t.seconds * fps).round() as usize).max(2);
+    let moving = (t.seconds * fps).round() as usize;
+    if moving < 2 {
+        bail!(
+            "--seconds {} at --fps {fps} is {moving} frame(s): an animation needs at least its two ends; give more --seconds",
+            t.seconds
+        );
+    }
     let hold = (t.hold_s * fps).round() as usize;
     let total = moving + 2 * hold;
     if total > vsi_io::video::MAX_FRAMES {
@@ -420,6 +437,7 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
                         position: s,
                         setting: serde_json::json!({ "pupil_mm": mm }),
                         simulator: simulator(&eye, &opts)?,
+                        repeat: false,
                     })
                 })
                 .collect()
@@ -433,7 +451,7 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
                 .iter()
                 .map(|&s| {
                     let eye = Eye {
-                        name: format!("{} to {} at {:.0} %", before.name, after.name, 100.0 * s),
+                        name: format!("{} to {}", before.name, after.name),
                         source: before.source.clone(),
                         side: before.side,
                         wavefront: morph.at(s)?,
@@ -446,6 +464,7 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
                             "rms_um": eye.wavefront.rms_um(),
                         }),
                         simulator: simulator(&eye, &base)?,
+                        repeat: false,
                     })
                 })
                 .collect()

@@ -15,6 +15,7 @@ pub mod report;
 pub mod scene;
 pub mod sim_args;
 pub mod video;
+pub mod video_join;
 pub mod view;
 
 /// A count flag's value, from 1 to `max`. Count flags are read as signed numbers so that

@@ -35,11 +35,11 @@ impl From<MethodArg> for Method {
 #[derive(Debug, Clone, Args)]
 pub struct SimArgs {
     /// Pupil diameter in mm [default: the eye's measured pupil; smaller is rescaled exactly,
-    /// larger is refused]. In vsi render --compare, "A,B" gives each eye its own.
+    /// larger is refused]. With --compare, "A,B" gives each eye its own.
     #[arg(long, value_name = "MM", allow_hyphen_values = true, requires = "eye")]
     pub pupil_mm: Option<String>,
     /// Accommodation in diopters relative to the eye's measured state [default: 0, relaxed].
-    /// In vsi render --compare, "A,B" gives each eye its own.
+    /// With --compare, "A,B" gives each eye its own.
     #[arg(
         long = "accommodation-D",
         alias = "accommodation-d",
@@ -63,7 +63,8 @@ pub struct SimArgs {
         requires = "eye"
     )]
     pub age: Option<String>,
-    /// One channel (at 555 nm, or --wavelength-nm) instead of colour.
+    /// One PSF (at 555 nm, or --wavelength-nm) for all three colour channels, instead of one
+    /// per display primary with its chromatic focus: faster, without colour fringes.
     #[arg(long, requires = "eye")]
     pub mono: bool,
     /// Colour: red, green and blue PSFs at the display primaries, each with its chromatic

@@ -91,27 +91,14 @@ pub struct VideoArgs {
 #[derive(Debug, Subcommand)]
 pub enum VideoCommand {
     /// Encode the frames of several sequences (the shards of one run) as one clip.
-    Join(JoinArgs),
-}
-
-/// Arguments of `vsi video join`.
-#[derive(Debug, Args)]
-pub struct JoinArgs {
-    /// The parts' frames: a pattern whose folder may hold `*`, 'part-*/%04d.png'.
-    pub pattern: String,
-    /// Frame rate.
-    #[arg(long, default_value_t = clip::DEFAULT_FPS, allow_negative_numbers = true)]
-    pub fps: f64,
-    /// No summary line.
-    #[arg(long)]
-    pub quiet: bool,
-    #[command(flatten)]
-    pub out: ClipOutputArgs,
+    Join(super::video_join::JoinArgs),
 }
 
 /// Where the colour frames come from.
-enum Colour {
+pub enum Colour {
+    /// A numbered sequence: (number, file).
     Frames(Vec<(u64, PathBuf)>),
+    /// An MP4 clip.
     Mp4 {
         reader: Box<Mp4Reader>,
         path: PathBuf,
@@ -148,9 +135,12 @@ impl Colour {
 }
 
 /// Where the depth comes from.
-enum Depths {
+pub enum Depths {
+    /// One map per frame: (number, file).
     Frames(Vec<(u64, PathBuf)>),
+    /// One map for every frame.
     One(PathBuf),
+    /// A flat scene this many metres away.
     Flat(f64),
 }
 
@@ -263,7 +253,7 @@ impl Plan {
 }
 
 /// Refuses an output sequence that would overwrite one of the clip's own frames.
-fn no_frame_overwritten(
+pub fn no_frame_overwritten(
     pattern: &FramePattern,
     selected: &[usize],
     colour: &Colour,
@@ -320,7 +310,7 @@ fn clip_planes(
 /// Runs `vsi video`.
 pub fn run(args: &VideoArgs) -> Result<()> {
     if let Some(VideoCommand::Join(j)) = &args.command {
-        return join(j);
+        return super::video_join::run(j);
     }
     let start = Instant::now();
     let mut plan = Plan::new(args)?;
@@ -427,6 +417,10 @@ pub fn run(args: &VideoArgs) -> Result<()> {
         }));
         bar.frame();
     }
+    // The first frame's report counted only that frame's PSFs; the clip's are these.
+    for (report, sim) in eye_reports.iter_mut().zip(sims) {
+        report.psfs_computed = sim.psfs_computed();
+    }
     let frames = frames_json.len();
     let fps_run = bar.finish(frames);
     let Some(writer) = writer else {
@@ -469,171 +463,4 @@ pub fn run(args: &VideoArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// The folders a pattern's folder part names, `*` matching any run of characters within one
-/// component.
-fn folders(pattern_dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut found = vec![PathBuf::new()];
-    for comp in pattern_dir.components() {
-        let text = comp.as_os_str().to_string_lossy().into_owned();
-        if !text.contains('*') {
-            found.iter_mut().for_each(|f| f.push(&text));
-            continue;
-        }
-        let mut next = Vec::new();
-        for f in &found {
-            let dir = if f.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                f.as_path()
-            };
-            let Ok(entries) = std::fs::read_dir(dir) else {
-                continue;
-            };
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                if e.path().is_dir() && glob_match(&text, &name) {
-                    next.push(f.join(&name));
-                }
-            }
-        }
-        next.sort();
-        found = next;
-    }
-    Ok(found)
-}
-
-/// Whether `name` matches `pattern`, whose `*` match any run of characters.
-fn glob_match(pattern: &str, name: &str) -> bool {
-    let parts: Vec<&str> = pattern.split('*').collect();
-    let (first, last) = (parts[0], parts[parts.len() - 1]);
-    if !name.starts_with(first) || name.len() < first.len() + last.len() {
-        return false;
-    }
-    let mut rest = &name[first.len()..];
-    for p in &parts[1..parts.len() - 1] {
-        match rest.find(p) {
-            Some(i) => rest = &rest[i + p.len()..],
-            None => return false,
-        }
-    }
-    rest.ends_with(last)
-}
-
-/// Runs `vsi video join`.
-fn join(args: &JoinArgs) -> Result<()> {
-    let text = &args.pattern;
-    let path = Path::new(text);
-    let (dir, file) = (
-        path.parent().unwrap_or(Path::new("")),
-        path.file_name()
-            .with_context(|| format!("{text:?}: give a pattern such as 'part-*/%04d.png'"))?,
-    );
-    let parts = folders(dir)?;
-    if parts.is_empty() {
-        bail!("{text:?}: no folder matches {}", dir.display());
-    }
-    let mut frames: Vec<(u64, PathBuf)> = Vec::new();
-    for part in &parts {
-        let p = part.join(file);
-        let pattern =
-            FramePattern::parse(&p.to_string_lossy()).with_context(|| format!("{text:?}"))?;
-        frames.extend(pattern.list_sparse().with_context(|| format!("{text:?}"))?);
-    }
-    frames.sort();
-    if frames.is_empty() {
-        bail!("{text:?}: no frames found");
-    }
-    for pair in frames.windows(2) {
-        if pair[0].0 == pair[1].0 {
-            bail!(
-                "{text:?}: frame {} is in two parts: {} and {}",
-                pair[0].0,
-                pair[0].1.display(),
-                pair[1].1.display()
-            );
-        }
-        if pair[1].0 != pair[0].0 + 1 {
-            bail!(
-                "{text:?}: frame {} is missing (no part has it, between {} and {})",
-                pair[0].0 + 1,
-                pair[0].1.display(),
-                pair[1].1.display()
-            );
-        }
-    }
-    let out = args.out.plan(args.fps, None)?;
-    if let VideoOutput::Sequence { pattern, .. } = &out.output {
-        let sources: Vec<usize> = frames.iter().map(|&(i, _)| i as usize).collect();
-        no_frame_overwritten(
-            pattern,
-            &sources,
-            &Colour::Frames(frames.clone()),
-            &Depths::Flat(0.0),
-        )?;
-    }
-    let mut writer = None;
-    let mut size = None;
-    for (i, path) in &frames {
-        let img = read_image(path)?;
-        match size {
-            None => size = Some((img.width, img.height)),
-            Some(s) if s != (img.width, img.height) => bail!(
-                "{} is {} x {} px, the first frame {} x {}",
-                path.display(),
-                img.width,
-                img.height,
-                s.0,
-                s.1
-            ),
-            Some(_) => {}
-        }
-        let w = writer.get_or_insert(out.create(img.width, img.height, frames.len())?);
-        let arcmin = match img.angular {
-            Some(AngularSize::ArcminPerPx(a)) => a,
-            _ => 0.0,
-        };
-        let meta = if arcmin > 0.0 {
-            clip::frame_meta(*i, arcmin)
-        } else {
-            vsi_io::image_file::ImageMeta::default()
-        };
-        w.push(*i, &img.channels, &meta)?;
-    }
-    let writer = writer.expect("at least one frame");
-    let (w, h) = size.expect("at least one frame");
-    let json = serde_json::json!({
-        "vsi_version": env!("CARGO_PKG_VERSION"),
-        "joined": text,
-        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "width": w,
-        "height": h,
-        "fps": args.fps,
-    });
-    let summary = out.finish(writer, json)?;
-    if !args.quiet {
-        println!(
-            "video join: {} frames from {} parts ({w} x {h} px) -> {}",
-            summary.frames,
-            parts.len(),
-            args.out.text()
-        );
-    }
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::glob_match;
-
-    #[test]
-    fn globs_match_runs_of_characters() {
-        assert!(glob_match("part-*", "part-0"));
-        assert!(glob_match("part-*", "part-"));
-        assert!(!glob_match("part-*", "prt-1"));
-        assert!(glob_match("*-x-*", "a-x-b"));
-        assert!(!glob_match("a*b", "ab-"));
-        assert!(glob_match("*", "anything"));
-    }
 }

@@ -96,7 +96,7 @@ pub enum VideoError {
         pattern: String,
     },
     /// A frame missing in the middle of a sequence.
-    #[error("frame {frame} ({}) is missing between {before} and {after}", path.display())]
+    #[error("file number {frame} ({}) is missing between numbers {before} and {after}: a sequence must have no gaps", path.display())]
     MissingFrame {
         /// The missing frame's number.
         frame: u64,

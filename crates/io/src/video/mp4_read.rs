@@ -107,6 +107,50 @@ fn check_tables(path: &Path, track: &mp4::Mp4Track, file_size: u64) -> Result<()
     Ok(())
 }
 
+/// Profiles beyond 8-bit 4:2:0 (`profile_idc` of High 10, High 4:2:2, High 4:4:4
+/// Predictive and CAVLC 4:4:4 Intra), which OpenH264 does not decode.
+const UNDECODABLE_PROFILES: [(u8, &str); 4] = [
+    (110, "High 10"),
+    (122, "High 4:2:2"),
+    (244, "High 4:4:4"),
+    (44, "CAVLC 4:4:4 Intra"),
+];
+
+/// How to turn any clip into one vsi reads, for the messages below.
+const REENCODE_HINT: &str = "re-encode it without B-frames as 8-bit 4:2:0 (ffmpeg -i IN -c:v libx264 -bf 0 -pix_fmt yuv420p OUT.mp4), or give its frames as an image sequence (ffmpeg -i IN 'in/%04d.png', then --frames 'in/%04d.png')";
+
+/// Refuses, before any frame, what the built-in decoder cannot read: frames stored out of
+/// display order (B-frames, the default of most encoders and cameras: OpenH264's decoder,
+/// driven frame by frame, fails on them part way through) and profiles beyond 8-bit 4:2:0.
+fn check_decodable(path: &Path, track: &mp4::Mp4Track) -> Result<(), VideoError> {
+    let stbl = &track.trak.mdia.minf.stbl;
+    let profile = stbl
+        .stsd
+        .avc1
+        .as_ref()
+        .map_or(0, |a| a.avcc.avc_profile_indication);
+    if let Some((_, name)) = UNDECODABLE_PROFILES.iter().find(|(p, _)| *p == profile) {
+        return Err(format_err(
+            path,
+            format!("is H.264 {name}, which the built-in decoder cannot read: {REENCODE_HINT}"),
+        ));
+    }
+    if let Some(ctts) = &stbl.ctts {
+        // Composition offsets that differ from frame to frame mean reordered frames; one
+        // offset for all is only a delay.
+        let mut offsets = ctts.entries.iter().map(|e| e.sample_offset);
+        if let Some(first) = offsets.next() {
+            if offsets.any(|o| o != first) {
+                return Err(format_err(
+                    path,
+                    format!("has B-frames (frames stored out of display order), which the built-in decoder cannot read: {REENCODE_HINT}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Mp4Reader {
     /// Opens `path` and its first video track. Errors naming the file: not an MP4, no video
     /// track, a track that is not H.264 (`avc1`), a fragmented file, a frame wider or taller
@@ -165,6 +209,7 @@ impl Mp4Reader {
             });
         }
         check_tables(path, track, size)?;
+        check_decodable(path, track)?;
         let length_size = usize::from(avc1.avcc.length_size_minus_one & 0x3) + 1;
         let avcc = &avc1.avcc;
         if avcc.sequence_parameter_sets.is_empty() || avcc.picture_parameter_sets.is_empty() {

@@ -85,7 +85,7 @@ fn a_gap_names_the_missing_frame_its_file_and_its_neighbours() {
     let p = pattern_in(dir.path(), "%04d.png");
     let msg = p.list().unwrap_err().to_string();
     let want = format!(
-        "frame 12 ({}) is missing between 11 and 13",
+        "file number 12 ({}) is missing between numbers 11 and 13: a sequence must have no gaps",
         dir.path().join("0012.png").display()
     );
     assert_eq!(msg, want);
@@ -165,7 +165,8 @@ fn a_gap_in_a_folder_guesses_the_missing_name_from_its_neighbour() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("frame 9 (") && msg.contains("f_009.exr) is missing between 8 and 10"),
+        msg.contains("file number 9 (")
+            && msg.contains("f_009.exr) is missing between numbers 8 and 10"),
         "{msg}"
     );
 }
