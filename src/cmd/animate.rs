@@ -343,6 +343,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         (None, None) => unreachable!("clap requires --depth or --distance-m"),
     };
 
+    out.check_memory(w, h, total, common.sim.memory_limit()?)?;
     let bar = FrameBar::new(common.quiet, total);
     let mut writer = out.create(w, h, total)?;
     let frames_json = play(&steps, &image, &depth, hold, &mut writer, &|| bar.frame())?;

@@ -143,7 +143,42 @@ fn failure(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(Failure(e.to_string()))
 }
 
+/// Bytes an animated PNG may hold per pixel of each frame until it is written: its frames
+/// uncompressed at 8 bits, the worst case of PNG compression (16 bits doubles it).
+const APNG_BYTES_PER_PIXEL: u64 = 3;
+
 impl ClipOutput {
+    /// Refuses, before any frame, an animated PNG whose frames might not fit in `limit`
+    /// bytes of memory (an APNG is kept whole until it is written; an MP4 holds only its
+    /// compressed stream, a sequence nothing).
+    pub fn check_memory(
+        &self,
+        width: usize,
+        height: usize,
+        frames: usize,
+        limit: u64,
+    ) -> Result<()> {
+        if !matches!(self.output, VideoOutput::Apng(_)) {
+            return Ok(());
+        }
+        let depth = match self.settings.png_depth {
+            PngDepth::Eight => 1,
+            PngDepth::Sixteen => 2,
+        };
+        let need = (width as u64 * height as u64)
+            .saturating_mul(frames as u64)
+            .saturating_mul(APNG_BYTES_PER_PIXEL * depth);
+        if need > limit {
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            bail!(
+                "an animated PNG of {frames} frames of {width} x {height} px may need up to {:.1} GiB of memory before it is written, more than the {:.1} GiB allowed (--max-memory): write .mp4 or a frame sequence",
+                gib(need),
+                gib(limit)
+            );
+        }
+        Ok(())
+    }
+
     /// Opens the writer for `frames` frames of `width x height`.
     pub fn create(&self, width: usize, height: usize, frames: usize) -> Result<VideoWriter> {
         Ok(VideoWriter::create(

@@ -399,6 +399,12 @@ pub fn run(args: &VideoArgs) -> Result<()> {
             pictures.push(r.image);
         }
         let picture = view::join_sides(pictures, &plan.eyes.labels)?;
+        if writer.is_none() {
+            let limit = args.sim.memory_limit()?;
+            let n_out = plan.selected.len();
+            plan.out
+                .check_memory(picture.width(), picture.height(), n_out, limit)?;
+        }
         let w_out = writer.get_or_insert(plan.out.create(
             picture.width(),
             picture.height(),
