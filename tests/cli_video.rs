@@ -598,7 +598,7 @@ fn join_takes_the_rate_from_the_sidecars_and_refuses_stale_or_missing_frames() {
 }
 
 #[test]
-fn mp4_from_ffmpeg_is_read_without_b_frames_and_refused_with_the_way_out_with_them() {
+fn mp4_from_ffmpeg_is_read_with_b_frames_and_a_10_bit_clip_is_refused_with_the_way_out() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let make = |name: &str, extra: &[&str]| {
@@ -612,41 +612,54 @@ fn mp4_from_ffmpeg_is_read_without_b_frames_and_refused_with_the_way_out_with_th
                 "-i",
                 "testsrc2=size=96x64:rate=10",
             ])
-            .args(["-t", "0.6", "-pix_fmt", "yuv420p", "-c:v", "libx264"])
+            .args(["-t", "1.2", "-c:v", "libx264"])
             .args(extra)
             .arg(d.join(name))
             .status()
             .is_ok_and(|s| s.success())
     };
-    if !make("plain.mp4", &["-bf", "0"]) || !make("bframes.mp4", &["-bf", "3"]) {
+    // x264's defaults: High profile with B-frames, frames stored out of display order.
+    if !make("bframes.mp4", &["-pix_fmt", "yuv420p", "-bf", "3"]) {
         eprintln!("note: no ffmpeg with libx264 on PATH; MP4 from another encoder not tested");
         return;
     }
-    let out = d.join("seen.mp4");
+    let out = d.join("seen/%04d.png");
     vsi()
         .args(["video", "normal", "--mono", "--input"])
-        .arg(d.join("plain.mp4"))
+        .arg(d.join("bframes.mp4"))
         .args(["--distance-m", "2", "--fov-deg", "20", "--quiet", "-o"])
         .arg(&out)
         .assert()
         .success();
+    let frames = std::fs::read_dir(d.join("seen"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
     assert_eq!(
-        vsi_io::video::Mp4Reader::open(&out).unwrap().frame_count(),
-        6
+        frames, 12,
+        "every frame, the held-back ones at the end included"
     );
-    let e = refused(&[
-        "video",
-        "normal",
-        "--input",
-        d.join("bframes.mp4").to_str().unwrap(),
-        "--distance-m",
-        "2",
-        "--fov-deg",
-        "20",
-        "-o",
-        d.join("no.mp4").to_str().unwrap(),
-    ]);
-    assert!(e.contains("B-frames") && e.contains("-bf 0"), "{e}");
+    if make("tenbit.mp4", &["-pix_fmt", "yuv420p10le"]) {
+        let e = refused(&[
+            "video",
+            "normal",
+            "--input",
+            d.join("tenbit.mp4").to_str().unwrap(),
+            "--distance-m",
+            "2",
+            "--fov-deg",
+            "20",
+            "-o",
+            d.join("no.mp4").to_str().unwrap(),
+        ]);
+        assert!(e.contains("High 10") && e.contains("yuv420p"), "{e}");
+    }
 }
 
 #[test]

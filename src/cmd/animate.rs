@@ -23,7 +23,7 @@ use vsi_io::image_file::read_image;
 use super::clip::{self, ClipOutputArgs, FrameBar};
 use super::eye_source::EyeSourceArgs;
 use super::sim_args::{flag_error, SimArgs};
-use super::view::{self, AngularArgs, DepthReading};
+use super::view::{self, AngularArgs};
 
 /// Longest animation accepted, holds excluded (seconds).
 const MAX_SECONDS: f64 = 600.0;
@@ -54,18 +54,8 @@ pub struct PictureArgs {
         required_unless_present = "distance_m"
     )]
     pub depth: Option<std::path::PathBuf>,
-    /// Unit of the depth map's values.
-    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
-    pub depth_unit: String,
-    /// Factor applied to every depth value before its unit.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub depth_scale: f64,
-    /// Fill depth holes from the nearest valid depths.
-    #[arg(long)]
-    pub fill_holes: bool,
-    /// A flat scene at this distance in metres (an eye chart on a wall); `inf` for infinity.
-    #[arg(long, allow_negative_numbers = true)]
-    pub distance_m: Option<f64>,
+    #[command(flatten)]
+    pub depth_flags: super::view::DepthFlags,
     #[command(flatten)]
     pub angular: AngularArgs,
 }
@@ -324,10 +314,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     if let Some(d) = &p.depth {
         files.input("--depth", d);
     }
-    let reading = DepthReading::new(&p.depth_unit, p.depth_scale, p.fill_holes, common.quiet)?;
-    if let Some(m) = p.distance_m {
-        view::flat_diopters(m)?;
-    }
+    let reading = p.depth_flags.reading(common.quiet)?;
     let angular = p.angular.angular()?;
     let positions = positions(t.ease, moving);
     let steps = steps(cmd, common, &positions)?;
@@ -337,7 +324,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     let arcmin = view::picture_arcmin(angular, decoded.angular, (w, h), &p.image, common.quiet)?;
     common.sim.check_memory(w, h, 1)?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
-    let depth = match (p.distance_m, &p.depth) {
+    let depth = match (p.depth_flags.distance_m, &p.depth) {
         (Some(m), _) => DepthMap::uniform(w, h, view::flat_diopters(m)? as f32)?,
         (None, Some(path)) => reading.read(path, w, h)?,
         (None, None) => unreachable!("clap requires --depth or --distance-m"),
@@ -353,11 +340,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         "vsi_version": env!("CARGO_PKG_VERSION"),
         "animation": kind,
         "image": p.image.display().to_string(),
-        "depth": match (&p.depth, p.distance_m) {
-            (Some(d), _) => format!("{} ({}, scale {})", d.display(), p.depth_unit, p.depth_scale),
-            (None, Some(m)) => format!("flat at {m} m"),
-            _ => String::new(),
-        },
+        "depth": p.depth_flags.describe(p.depth.as_ref().map(|d| d.display().to_string()).as_deref()),
         "width": w,
         "height": h,
         "arcmin_per_px": arcmin,

@@ -33,18 +33,8 @@ pub struct RenderArgs {
         required_unless_present = "distance_m"
     )]
     pub depth: Option<PathBuf>,
-    /// Unit of the depth map's values.
-    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
-    pub depth_unit: String,
-    /// Factor applied to every depth value before its unit.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub depth_scale: f64,
-    /// Fill depth holes (0 in integer formats, NaN in float) from the nearest valid depths.
-    #[arg(long)]
-    pub fill_holes: bool,
-    /// A flat scene at this distance in metres (an eye chart on a wall); `inf` for infinity.
-    #[arg(long, allow_negative_numbers = true)]
-    pub distance_m: Option<f64>,
+    #[command(flatten)]
+    pub depth_flags: super::view::DepthFlags,
     #[command(flatten)]
     pub angular: super::view::AngularArgs,
     #[command(flatten)]
@@ -98,19 +88,7 @@ impl Plan {
         files.output("-o", &args.output)?;
         files.output("the settings sidecar", &sidecar_path(&args.output))?;
         let angular = args.angular.angular()?;
-        let depth = DepthReading::new(
-            &args.depth_unit,
-            args.depth_scale,
-            args.fill_holes,
-            args.quiet,
-        )?;
-        if let Some(m) = args.distance_m {
-            flat_diopters(m)?;
-            // The depth map's options would do nothing for a flat scene.
-            if args.depth_scale != 1.0 || args.fill_holes || args.depth_unit != "m" {
-                bail!("--depth-unit, --depth-scale and --fill-holes are for a --depth map, not a flat scene at --distance-m {m}");
-            }
-        }
+        let depth = args.depth_flags.reading(args.quiet)?;
         let eyes = Eyes::resolve(&args.eye, &args.eye_source, &args.compare, &args.sim)?;
         Ok(Plan {
             kind,
@@ -144,7 +122,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     args.sim.check_memory(w, h, sims.len())?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
     let reading = Instant::now();
-    let depth = match (args.distance_m, &args.depth) {
+    let depth = match (args.depth_flags.distance_m, &args.depth) {
         (Some(m), _) => DepthMap::uniform(w, h, flat_diopters(m)? as f32)?,
         (None, Some(path)) => plan.depth.read(path, w, h)?,
         (None, None) => unreachable!("clap requires --depth or --distance-m"),
@@ -167,16 +145,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let mut report = Report {
         vsi_version: env!("CARGO_PKG_VERSION"),
         image: args.image.display().to_string(),
-        depth: match (&args.depth, args.distance_m) {
-            (Some(p), _) => format!(
-                "{} ({}, scale {})",
-                p.display(),
-                args.depth_unit,
-                args.depth_scale
-            ),
-            (None, Some(m)) => format!("flat at {m} m"),
-            _ => unreachable!("clap requires one"),
-        },
+        depth: args.depth_flags.describe(
+            args.depth
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .as_deref(),
+        ),
         width: w,
         height: h,
         arcmin_per_px: arcmin,

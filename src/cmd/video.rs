@@ -50,18 +50,8 @@ pub struct VideoArgs {
     /// One depth map for every frame (a fixed camera).
     #[arg(long, conflicts_with = "distance_m")]
     pub depth: Option<PathBuf>,
-    /// Unit of the depth maps' values.
-    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
-    pub depth_unit: String,
-    /// Factor applied to every depth value before its unit.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub depth_scale: f64,
-    /// Fill depth holes (0 in integer formats, NaN in float) from the nearest valid depths.
-    #[arg(long)]
-    pub fill_holes: bool,
-    /// A flat scene at this distance in metres; `inf` for infinity.
-    #[arg(long, allow_negative_numbers = true)]
-    pub distance_m: Option<f64>,
+    #[command(flatten)]
+    pub depth_flags: super::view::DepthFlags,
     #[command(flatten)]
     pub angular: AngularArgs,
     #[command(flatten)]
@@ -185,7 +175,7 @@ impl Plan {
             }
         };
         let n = colour.len();
-        let depths = match (&args.depth_frames, &args.depth, args.distance_m) {
+        let depths = match (&args.depth_frames, &args.depth, args.depth_flags.distance_m) {
             (Some(text), ..) => {
                 let (_, d) = list("--depth-frames", text)?;
                 if d.len() != n {
@@ -200,13 +190,7 @@ impl Plan {
                 files.input("--depth", path);
                 Depths::One(path.clone())
             }
-            (None, None, Some(m)) => {
-                view::flat_diopters(m)?;
-                if args.depth_scale != 1.0 || args.fill_holes || args.depth_unit != "m" {
-                    bail!("--depth-unit, --depth-scale and --fill-holes are for depth maps, not a flat scene at --distance-m {m}");
-                }
-                Depths::Flat(m)
-            }
+            (None, None, Some(m)) => Depths::Flat(m),
             (None, None, None) => bail!(
                 "give the clip's depth: --depth-frames 'depth/%04d.exr' (one per frame), --depth MAP (one for all) or --distance-m M"
             ),
@@ -228,12 +212,7 @@ impl Plan {
         if let VideoOutput::Sequence { pattern, .. } = &out.output {
             no_frame_overwritten(pattern, &selected, &colour, &depths)?;
         }
-        let reading = DepthReading::new(
-            &args.depth_unit,
-            args.depth_scale,
-            args.fill_holes,
-            args.quiet,
-        )?;
+        let reading = args.depth_flags.reading(args.quiet)?;
         let angular = args.angular.angular()?;
         if angular.is_none() && matches!(colour, Colour::Mp4 { .. }) {
             bail!("an MP4 does not say its angular size: give --fov-deg, --arcmin-per-px, --focal-px, --focal-mm with --sensor-mm, or --display-ppi with --viewing-distance-m");
@@ -447,8 +426,8 @@ pub fn run(args: &VideoArgs) -> Result<()> {
         "fov_deg": AngularSize::fov_deg_of(arcmin, w),
         "fps": plan.out.settings.fps,
         "depth": match &plan.depths {
-            Depths::Frames(_) => format!("one map per frame ({}, scale {})", args.depth_unit, args.depth_scale),
-            Depths::One(p) => format!("{} for every frame ({}, scale {})", p.display(), args.depth_unit, args.depth_scale),
+            Depths::Frames(_) => args.depth_flags.describe(Some("one map per frame")),
+            Depths::One(p) => args.depth_flags.describe(Some(&format!("{} for every frame", p.display()))),
             Depths::Flat(m) => format!("flat at {m} m"),
         },
         "eyes": eye_reports,

@@ -244,6 +244,45 @@ pub fn flat_diopters(m: f64) -> Result<f64> {
     Ok(d)
 }
 
+/// How a command reads depth: the depth map's unit, scale and hole filling, or a flat scene.
+#[derive(Debug, Clone, Args)]
+pub struct DepthFlags {
+    /// Unit of the depth maps' values.
+    #[arg(long, default_value = "m", value_parser = ["m", "mm", "diopters"])]
+    pub depth_unit: String,
+    /// Factor applied to every depth value before its unit.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub depth_scale: f64,
+    /// Fill depth holes (0 in integer formats, NaN in float) from the nearest valid depths.
+    #[arg(long)]
+    pub fill_holes: bool,
+    /// A flat scene at this distance in metres (an eye chart on a wall); `inf` for infinity.
+    #[arg(long, allow_negative_numbers = true)]
+    pub distance_m: Option<f64>,
+}
+
+impl DepthFlags {
+    /// The depth reading these flags give, checked: a flat scene takes no map options.
+    pub fn reading(&self, quiet: bool) -> Result<DepthReading> {
+        if let Some(m) = self.distance_m {
+            flat_diopters(m)?;
+            if self.depth_scale != 1.0 || self.fill_holes || self.depth_unit != "m" {
+                bail!("--depth-unit, --depth-scale and --fill-holes are for depth maps, not a flat scene at --distance-m {m}");
+            }
+        }
+        DepthReading::new(&self.depth_unit, self.depth_scale, self.fill_holes, quiet)
+    }
+
+    /// The depth in words for a sidecar: the map (or maps) and its unit, or the flat scene.
+    pub fn describe(&self, map: Option<&str>) -> String {
+        match (map, self.distance_m) {
+            (Some(m), _) => format!("{m} ({}, scale {})", self.depth_unit, self.depth_scale),
+            (None, Some(d)) => format!("flat at {d} m"),
+            (None, None) => String::new(),
+        }
+    }
+}
+
 /// How depth maps are read: their unit, scale and hole filling, as the flags spell them.
 #[derive(Debug, Clone)]
 pub struct DepthReading {

@@ -74,18 +74,8 @@ fn psf_seconds(name: &str, engine: WaveEngine, arcmin: f64) -> (f64, f64, usize)
 }
 
 fn main() {
-    let (w, h) = std::env::var("VSI_BENCH_SIZE")
-        .ok()
-        .and_then(|s| {
-            let (a, b) = s.split_once('x')?;
-            Some((a.parse().ok()?, b.parse().ok()?))
-        })
-        .unwrap_or((1920, 1080));
-    let eyes: Vec<String> = std::env::var("VSI_BENCH_EYES")
-        .unwrap_or_else(|_| "normal,keratoconus".into())
-        .split(',')
-        .map(str::to_string)
-        .collect();
+    let (w, h) = scene::size_from_env((1920, 1080));
+    let eyes = scene::eyes_from_env("normal,keratoconus");
     let (img, depth) = scene::ground_plane(w, h);
     let arcmin = img.arcmin_per_px();
     println!("ground plane {w} x {h}, {arcmin:.3} arcmin/px, colour unless marked mono");

@@ -42,20 +42,12 @@ fn panned_depth(depth: &DepthMap, k: usize) -> DepthMap {
 }
 
 fn main() {
-    let (w, h) = std::env::var("VSI_BENCH_SIZE")
-        .ok()
-        .and_then(|s| {
-            let (a, b) = s.split_once('x')?;
-            Some((a.parse().ok()?, b.parse().ok()?))
-        })
-        .unwrap_or((1280, 720));
+    let (w, h) = scene::size_from_env((1280, 720));
     let frames: usize = std::env::var("VSI_BENCH_FRAMES")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(8);
-    let eyes: Vec<String> = std::env::var("VSI_BENCH_EYES")
-        .map(|s| s.split(',').map(str::to_string).collect())
-        .unwrap_or_else(|_| vec!["normal".into()]);
+    let eyes = scene::eyes_from_env("normal");
     let (img, depth) = scene::ground_plane(w, h);
     println!(
         "ground plane {w} x {h}, {:.3} arcmin/px, colour, {frames} frames panned 1 px each",

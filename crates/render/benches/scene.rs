@@ -105,3 +105,23 @@ pub fn peak_rss_mb() -> f64 {
         })
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
+
+/// The picture size `VSI_BENCH_SIZE` gives (`1920x1080`), else `default`.
+pub fn size_from_env(default: (usize, usize)) -> (usize, usize) {
+    std::env::var("VSI_BENCH_SIZE")
+        .ok()
+        .and_then(|s| {
+            let (a, b) = s.split_once('x')?;
+            Some((a.parse().ok()?, b.parse().ok()?))
+        })
+        .unwrap_or(default)
+}
+
+/// The eyes `VSI_BENCH_EYES` names (`normal,keratoconus`), else `default`.
+pub fn eyes_from_env(default: &str) -> Vec<String> {
+    std::env::var("VSI_BENCH_EYES")
+        .unwrap_or_else(|_| default.into())
+        .split(',')
+        .map(str::to_string)
+        .collect()
+}

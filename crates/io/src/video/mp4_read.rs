@@ -10,7 +10,7 @@ use std::io::BufReader;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use openh264::decoder::{DecodedYUV, Decoder, DecoderConfig};
+use openh264::decoder::{Decoder, DecoderConfig};
 use openh264::formats::YUVSource;
 use openh264::OpenH264API;
 
@@ -22,6 +22,10 @@ use crate::image_file::{srgb_decode_table, DecodedImage, Encoding, MAX_PIXELS};
 /// Widest or tallest video read, pixels (H.264 level 6.2 allows 8192 x 4320; this leaves room
 /// for a tall or wide one up to the pixel limit).
 pub const MAX_VIDEO_SIDE: u64 = 16384;
+
+/// Empty calls at the end of the stream after which the decoder is taken to hold no more
+/// pictures for reordering (H.264 reorders at most 16).
+const DRAIN_TRIES: usize = 16;
 
 /// The Annex-B start code put before each NAL unit for the decoder.
 const START_CODE: [u8; 4] = [0, 0, 0, 1];
@@ -117,11 +121,10 @@ const UNDECODABLE_PROFILES: [(u8, &str); 4] = [
 ];
 
 /// How to turn any clip into one vsi reads, for the messages below.
-const REENCODE_HINT: &str = "re-encode it without B-frames as 8-bit 4:2:0 (ffmpeg -i IN -c:v libx264 -bf 0 -pix_fmt yuv420p OUT.mp4), or give its frames as an image sequence (ffmpeg -i IN 'in/%04d.png', then --frames 'in/%04d.png')";
+const REENCODE_HINT: &str = "re-encode it as 8-bit 4:2:0 (ffmpeg -i IN -c:v libx264 -pix_fmt yuv420p OUT.mp4), or give its frames as an image sequence (ffmpeg -i IN 'in/%04d.png', then --frames 'in/%04d.png')";
 
-/// Refuses, before any frame, what the built-in decoder cannot read: frames stored out of
-/// display order (B-frames, the default of most encoders and cameras: OpenH264's decoder,
-/// driven frame by frame, fails on them part way through) and profiles beyond 8-bit 4:2:0.
+/// Refuses, before any frame, what the built-in decoder cannot read: profiles beyond 8-bit
+/// 4:2:0.
 fn check_decodable(path: &Path, track: &mp4::Mp4Track) -> Result<(), VideoError> {
     let stbl = &track.trak.mdia.minf.stbl;
     let profile = stbl
@@ -134,19 +137,6 @@ fn check_decodable(path: &Path, track: &mp4::Mp4Track) -> Result<(), VideoError>
             path,
             format!("is H.264 {name}, which the built-in decoder cannot read: {REENCODE_HINT}"),
         ));
-    }
-    if let Some(ctts) = &stbl.ctts {
-        // Composition offsets that differ from frame to frame mean reordered frames; one
-        // offset for all is only a delay.
-        let mut offsets = ctts.entries.iter().map(|e| e.sample_offset);
-        if let Some(first) = offsets.next() {
-            if offsets.any(|o| o != first) {
-                return Err(format_err(
-                    path,
-                    format!("has B-frames (frames stored out of display order), which the built-in decoder cannot read: {REENCODE_HINT}"),
-                ));
-            }
-        }
     }
     Ok(())
 }
@@ -287,28 +277,129 @@ impl Mp4Reader {
                 if self.flushed {
                     return Ok(None);
                 }
+                // The end of the stream: the pictures still held for reordering come out,
+                // one per call once the decoder knows the stream has ended; what it still
+                // holds after that, it flushes.
                 self.flushed = true;
-                let frame = self.decoded;
+                let mut end_of_stream: i32 = 1;
+                // SAFETY: END_OF_STREAM takes a pointer to a 32-bit flag.
+                unsafe {
+                    self.decoder.raw_api().set_option(
+                        openh264_sys2::DECODER_OPTION_END_OF_STREAM,
+                        (&mut end_of_stream as *mut i32).cast(),
+                    );
+                }
+                let mut tries = 0;
+                while (self.decoded as usize + self.pending.len()) < self.frame_count
+                    && tries < DRAIN_TRIES
+                {
+                    match self.decode_delayed(None, self.decoded + self.pending.len() as u64)? {
+                        Some(rgb) => self.pending.push_back(rgb),
+                        None => tries += 1,
+                    }
+                }
+                let frame = self.decoded + self.pending.len() as u64;
                 let remaining = self.decoder.flush_remaining().map_err(|e| {
                     frame_err(&self.path, frame, format!("H.264 decoding failed: {e}"))
                 })?;
                 for yuv in &remaining {
-                    let rgb = to_rgb(&self.path, frame, yuv, self.width, self.height, &self.lut)?;
+                    let (coded_w, coded_h) = yuv.dimensions();
+                    let (y_stride, c_stride, _) = yuv.strides();
+                    let planes = YuvPlanes {
+                        y: yuv.y(),
+                        u: yuv.u(),
+                        v: yuv.v(),
+                        y_stride,
+                        c_stride,
+                        width: coded_w,
+                        height: coded_h,
+                    };
+                    let rgb = yuv420_to_rgb(&planes, self.width, self.height, &self.lut)
+                        .map_err(|what| frame_err(&self.path, frame, what))?;
                     self.pending.push_back(rgb);
                 }
                 continue;
             }
             let frame = u64::from(self.next_sample - 1);
             let packet = self.read_packet()?;
-            let decoded = self
-                .decoder
-                .decode(&packet)
-                .map_err(|e| frame_err(&self.path, frame, format!("H.264 decoding failed: {e}")))?;
-            if let Some(yuv) = decoded {
-                let rgb = to_rgb(&self.path, frame, &yuv, self.width, self.height, &self.lut)?;
+            if let Some(rgb) = self.decode_delayed(Some(&packet), frame)? {
                 self.pending.push_back(rgb);
             }
         }
+    }
+
+    /// Decodes one access unit (or, with `None`, drains one held picture at the end) by
+    /// OpenH264's `DecodeFrame2`, which returns pictures in display order after the delay
+    /// that B-frames need; `DecodeFrameNoDelay` (the crate's `decode`) fails part way through
+    /// streams with B-frames. The picture is converted at once: the decoder may reuse its
+    /// buffer at the next call.
+    fn decode_delayed(
+        &mut self,
+        packet: Option<&[u8]>,
+        frame: u64,
+    ) -> Result<Option<[Vec<f32>; 3]>, VideoError> {
+        let mut dst = [std::ptr::null_mut::<u8>(); 3];
+        let mut info = openh264_sys2::SBufferInfo {
+            iBufferStatus: 0,
+            uiInBsTimeStamp: 0,
+            uiOutYuvTimeStamp: 0,
+            UsrData: Default::default(),
+            pDst: [std::ptr::null_mut(); 3],
+        };
+        let (ptr, len) = match packet {
+            Some(p) => (p.as_ptr(), i32::try_from(p.len()).unwrap_or(i32::MAX)),
+            None => (std::ptr::null(), 0),
+        };
+        // SAFETY: `ptr` is `len` readable bytes (or null with 0 at the end of the stream);
+        // `dst` and `info` are valid out pointers for the call.
+        let state = unsafe {
+            self.decoder
+                .raw_api()
+                .decode_frame2(ptr, len, dst.as_mut_ptr(), &mut info)
+        };
+        if state != openh264_sys2::dsErrorFree as openh264_sys2::DECODING_STATE {
+            return Err(frame_err(
+                &self.path,
+                frame,
+                format!("H.264 decoding failed (OpenH264 decoding state {state:#x})"),
+            ));
+        }
+        if info.iBufferStatus != 1 {
+            return Ok(None);
+        }
+        // SAFETY: with a picture ready, the union holds the system buffer's description.
+        let sb = unsafe { info.UsrData.sSystemBuffer };
+        let dims = [sb.iWidth, sb.iHeight, sb.iStride[0], sb.iStride[1]];
+        if dims.iter().any(|&d| d <= 0) || dst.iter().any(|p| p.is_null()) {
+            return Err(frame_err(
+                &self.path,
+                frame,
+                "the decoder returned an empty picture".into(),
+            ));
+        }
+        let [w, h, y_stride, c_stride] = dims.map(|d| d as usize);
+        let ch = h.div_ceil(2);
+        // SAFETY: OpenH264 hands out planes of `stride x rows` bytes (chroma at half height)
+        // that stay valid until its next call; they are copied out before that.
+        let (y, u, v) = unsafe {
+            (
+                std::slice::from_raw_parts(dst[0], y_stride * h),
+                std::slice::from_raw_parts(dst[1], c_stride * ch),
+                std::slice::from_raw_parts(dst[2], c_stride * ch),
+            )
+        };
+        let planes = YuvPlanes {
+            y,
+            u,
+            v,
+            y_stride,
+            c_stride,
+            width: w,
+            height: h,
+        };
+        yuv420_to_rgb(&planes, self.width, self.height, &self.lut)
+            .map(Some)
+            .map_err(|what| frame_err(&self.path, frame, what))
     }
 
     /// The next sample as Annex-B, with the parameter sets before a keyframe (and the first).
@@ -369,29 +460,6 @@ fn frame_err(path: &Path, frame: u64, what: String) -> VideoError {
         frame,
         what,
     }
-}
-
-/// A decoded picture cropped to the display size and converted to linear RGB.
-fn to_rgb(
-    path: &Path,
-    frame: u64,
-    yuv: &DecodedYUV,
-    width: usize,
-    height: usize,
-    lut: &[f32],
-) -> Result<[Vec<f32>; 3], VideoError> {
-    let (coded_w, coded_h) = yuv.dimensions();
-    let (y_stride, c_stride, _) = yuv.strides();
-    let planes = YuvPlanes {
-        y: yuv.y(),
-        u: yuv.u(),
-        v: yuv.v(),
-        y_stride,
-        c_stride,
-        width: coded_w,
-        height: coded_h,
-    };
-    yuv420_to_rgb(&planes, width, height, lut).map_err(|what| frame_err(path, frame, what))
 }
 
 /// Frames per second from the time table (samples over their total duration), else from the
