@@ -12,7 +12,6 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use optics::morph::Morph;
-use optics::psf::options::MAX_VERGENCE_D;
 use optics::psf::Method;
 use optics::Eye;
 use raster::AngularSize;
@@ -258,21 +257,6 @@ pub fn positions(ease: Ease, moving: usize) -> Vec<f64> {
         .collect()
 }
 
-/// A fixation distance flag as a vergence (diopters), checked.
-fn vergence_of(flag: &str, m: f64) -> Result<f64> {
-    if m.is_nan() || m <= 0.0 {
-        bail!("{flag} must be a positive distance in metres (or inf), got {m}");
-    }
-    let d = if m.is_infinite() { 0.0 } else { 1.0 / m };
-    if d > MAX_VERGENCE_D {
-        bail!(
-            "{flag} {m} is nearer than the {} m vsi simulates",
-            1.0 / MAX_VERGENCE_D
-        );
-    }
-    Ok(d)
-}
-
 /// Runs `vsi animate`.
 pub fn run(cmd: &AnimateCommand) -> Result<()> {
     let (common, kind) = match cmd {
@@ -388,8 +372,8 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
             if sim.accommodation_d.is_some() || sim.fixate_m.is_some() {
                 bail!("focus-pull sets the fixation itself: give --from-m and --to-m, not --fixate-m or --accommodation-D");
             }
-            let from = vergence_of("--from-m", a.from_m)?;
-            let to = vergence_of("--to-m", a.to_m)?;
+            let from = view::distance_d("--from-m", a.from_m)?;
+            let to = view::distance_d("--to-m", a.to_m)?;
             let age_years = match base.accommodation {
                 Accommodation::Fixate { age_years, .. } => age_years,
                 _ => None,

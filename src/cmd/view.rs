@@ -231,13 +231,19 @@ pub fn join_sides(mut pictures: Vec<LinearImage>, labels: &[String]) -> Result<L
 
 /// The dioptric distance of a flat scene `m` metres away, checked (`--distance-m`).
 pub fn flat_diopters(m: f64) -> Result<f64> {
+    distance_d("--distance-m", m)
+}
+
+/// The vergence (diopters) of a distance `m` metres that `flag` gave, checked: positive or
+/// infinite, and no nearer than the 1 cm vsi simulates.
+pub fn distance_d(flag: &str, m: f64) -> Result<f64> {
     if m.is_nan() || m <= 0.0 {
-        bail!("--distance-m must be a positive distance in metres (or inf), got {m}");
+        bail!("{flag} must be a positive distance in metres (or inf), got {m}");
     }
     let d = if m.is_infinite() { 0.0 } else { 1.0 / m };
     if d > MAX_VERGENCE_D {
         bail!(
-            "--distance-m {m} is nearer than the {} m vsi simulates",
+            "{flag} {m} is nearer than the {} m vsi simulates",
             1.0 / MAX_VERGENCE_D
         );
     }
