@@ -714,3 +714,57 @@ fn a_presbyopes_focus_pull_repeats_the_frames_past_its_amplitude_instead_of_rend
     let png = |f: usize| rgb8(&dir.path().join(format!("old/{f:04}.png")));
     assert!(png(1) == png(4) && png(0) != png(1));
 }
+
+/// A page that plays `src` muted and reports its size, duration and how far it played.
+const PLAYER_HTML: &str = r#"<!DOCTYPE html><html><body><video id="v" src="SRC" muted playsinline autoplay></video>
+<pre id="out">pending</pre><pre id="meta">-</pre><script>
+const v = document.getElementById('v'), out = document.getElementById('out'), meta = document.getElementById('meta');
+v.addEventListener('loadedmetadata', () => { meta.textContent = 'meta ' + v.videoWidth + 'x' + v.videoHeight + ' ' + v.duration.toFixed(3); });
+v.addEventListener('error', () => { out.textContent = 'error ' + (v.error && v.error.code); });
+v.addEventListener('ended', () => { out.textContent = 'ended ' + v.currentTime.toFixed(3); });
+</script></body></html>"#;
+
+#[test]
+fn the_mp4_plays_to_its_end_in_chromium() {
+    if std::process::Command::new("chromium")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
+        eprintln!("note: no chromium on PATH; browser playback not tested");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mp4 = dir.path().join("seen.mp4");
+    video(&["--fps", "24", "-o", mp4.to_str().unwrap()]);
+    let page = dir.path().join("play.html");
+    std::fs::write(&page, PLAYER_HTML.replace("SRC", "seen.mp4")).unwrap();
+    let out = std::process::Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+        ])
+        .args(["--no-first-run", "--disable-background-networking"])
+        .args(["--disable-component-update", "--disable-sync"])
+        .arg(format!(
+            "--user-data-dir={}",
+            dir.path().join("profile").display()
+        ))
+        .args([
+            "--allow-file-access-from-files",
+            "--autoplay-policy=no-user-gesture-required",
+        ])
+        .args(["--virtual-time-budget=20000", "--dump-dom"])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let duration = FRAMES as f64 / 24.0;
+    assert!(
+        dom.contains(&format!("meta {W}x{H} {duration:.3}")),
+        "size and duration: {dom}"
+    );
+    assert!(dom.contains("ended"), "played to the end: {dom}");
+}
