@@ -594,7 +594,18 @@ fn join_takes_the_rate_from_the_sidecars_and_refuses_stale_or_missing_frames() {
     assert_eq!(out.status.code(), Some(2));
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("frame 5"), "{e}");
-    assert!(!d.join("stale.mp4").exists() && !d.join("short.mp4").exists());
+    // A shard whose run did not finish has no sidecar.
+    std::fs::remove_file(d.join("part-1/vsi-video-shard-1-of-2.json")).unwrap();
+    let out = join(&d.join("unfinished.mp4"));
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("part-1") && e.contains("no vsi-video sidecar"),
+        "{e}"
+    );
+    for name in ["stale.mp4", "short.mp4", "unfinished.mp4"] {
+        assert!(!d.join(name).exists(), "{name}");
+    }
 }
 
 #[test]

@@ -169,11 +169,10 @@ impl ClipOutput {
             .saturating_mul(frames as u64)
             .saturating_mul(APNG_BYTES_PER_PIXEL * depth);
         if need > limit {
-            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
             bail!(
-                "an animated PNG of {frames} frames of {width} x {height} px may need up to {:.1} GiB of memory before it is written, more than the {:.1} GiB allowed (--max-memory): write .mp4 or a frame sequence",
-                gib(need),
-                gib(limit)
+                "an animated PNG of {frames} frames of {width} x {height} px may need up to {} of memory before it is written, more than the {} allowed (--max-memory): write .mp4 or a frame sequence",
+                super::sim_args::bytes_text(need),
+                super::sim_args::bytes_text(limit)
             );
         }
         Ok(())

@@ -236,14 +236,24 @@ impl SimArgs {
         let finished = (width as u64 * height as u64).saturating_mul(12 * 2 * (sides as u64 - 1));
         let need = render::simulator::peak_bytes(width, height).saturating_add(finished);
         if need > limit {
-            let gib = |b: u64| b as f64 / (KIB * KIB * KIB);
             bail!(
-                "rendering {width} x {height} px needs about {:.1} GiB, more than the {:.1} GiB allowed (--max-memory, default half the machine's memory): give a smaller picture or a larger --max-memory",
-                gib(need),
-                gib(limit)
+                "rendering {width} x {height} px needs about {}, more than the {} allowed (--max-memory, default half the machine's memory): give a smaller picture or a larger --max-memory",
+                bytes_text(need),
+                bytes_text(limit)
             );
         }
         Ok(())
+    }
+}
+
+/// A memory size in words: MiB below a GiB (so that 10M reads as 10 MiB, not 0.0 GiB), GiB
+/// with two decimals above.
+pub fn bytes_text(bytes: u64) -> String {
+    let mib = bytes as f64 / (KIB * KIB);
+    if mib < KIB {
+        format!("{mib:.0} MiB")
+    } else {
+        format!("{:.2} GiB", mib / KIB)
     }
 }
 

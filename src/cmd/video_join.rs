@@ -97,9 +97,23 @@ struct Recorded {
     frames: BTreeMap<u64, (serde_json::Value, PathBuf)>,
     fps: Option<f64>,
     frames_in_clip: Option<u64>,
+    /// The first sidecar's eyes and angular size, for the joined clip's sidecar.
+    described: Option<serde_json::Value>,
+    /// Part folders with frames but no sidecar.
+    unrecorded: Vec<PathBuf>,
     /// Whether every run was of the whole clip (no --frames-range).
     whole: bool,
 }
+
+/// What [`clip_identity`] lists, in its order, for messages.
+const IDENTITY_FIELDS: [&str; 6] = [
+    "clip lengths",
+    "frame rates",
+    "widths",
+    "heights",
+    "angular sizes",
+    "eyes (or their pupil, accommodation, colour or method)",
+];
 
 /// The settings of a run that must agree between the parts of one clip.
 fn clip_identity(v: &serde_json::Value) -> serde_json::Value {
@@ -131,14 +145,14 @@ fn clip_identity(v: &serde_json::Value) -> serde_json::Value {
 }
 
 /// Reads the `vsi-video*.json` sidecars of `folder` into `rec`.
-fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<()> {
+fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<usize> {
     let dir = if folder.as_os_str().is_empty() {
         Path::new(".")
     } else {
         folder
     };
     let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(());
+        return Ok(0);
     };
     let mut paths: Vec<PathBuf> = entries
         .flatten()
@@ -150,6 +164,7 @@ fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<()> {
         })
         .collect();
     paths.sort();
+    let paths_read = paths.len();
     for path in paths {
         let text = std::fs::read_to_string(&path).with_context(|| format!("{}", path.display()))?;
         let v: serde_json::Value = serde_json::from_str(&text)
@@ -157,14 +172,29 @@ fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<()> {
         let id = clip_identity(&v);
         match &rec.clip {
             None => rec.clip = Some((id, path.clone())),
-            Some((first, first_path)) if *first != id => bail!(
-                "{} and {} describe different runs (clip length, rate, size or eyes differ): they are not parts of one clip",
-                first_path.display(),
-                path.display()
-            ),
+            Some((first, first_path)) if *first != id => {
+                let what = IDENTITY_FIELDS
+                    .iter()
+                    .enumerate()
+                    .find(|(i, _)| first[*i] != id[*i])
+                    .map_or("settings", |(_, name)| name);
+                bail!(
+                    "{} and {} describe different runs (their {what} differ): they are not parts of one clip",
+                    first_path.display(),
+                    path.display()
+                )
+            }
             Some(_) => {}
         }
         rec.fps = v["fps"].as_f64();
+        rec.described.get_or_insert_with(|| {
+            serde_json::json!({
+                "eyes": v["eyes"],
+                "arcmin_per_px": v["arcmin_per_px"],
+                "fov_deg": v["fov_deg"],
+                "depth": v["depth"],
+            })
+        });
         rec.frames_in_clip = v["frames_in_clip"].as_u64();
         rec.whole &= v["frames_range"].is_null();
         for f in v["frames"].as_array().into_iter().flatten() {
@@ -181,11 +211,17 @@ fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<()> {
         }
         rec.files.push(path);
     }
-    Ok(())
+    Ok(paths_read)
 }
 
 /// Checks the frames found against what the sidecars record.
 fn check_recorded(rec: &Recorded, frames: &[(u64, PathBuf)]) -> Result<()> {
+    if let Some(part) = rec.unrecorded.first() {
+        bail!(
+            "{} has frames but no vsi-video sidecar, which the other parts have: its run did not finish (a sidecar is written last); render that shard again",
+            part.display()
+        );
+    }
     for (i, path) in frames {
         if !rec.frames.contains_key(i) {
             bail!(
@@ -236,12 +272,22 @@ pub fn run(args: &JoinArgs) -> Result<()> {
         let p = part.join(file);
         let pattern =
             FramePattern::parse(&p.to_string_lossy()).with_context(|| format!("{text:?}"))?;
-        frames.extend(pattern.list_sparse().with_context(|| format!("{text:?}"))?);
-        read_sidecars(part, &mut rec)?;
+        let found = pattern.list_sparse().with_context(|| format!("{text:?}"))?;
+        if read_sidecars(part, &mut rec)? == 0 && !found.is_empty() {
+            rec.unrecorded.push(part.clone());
+        }
+        frames.extend(found);
     }
     frames.sort();
     if frames.is_empty() {
         bail!("{text:?}: no frames found");
+    }
+    if rec.files.is_empty() {
+        if !args.quiet {
+            eprintln!("vsi: note: no vsi-video sidecar beside the frames of {text:?}: joined as found, without checking that the clip is whole");
+        }
+    } else {
+        check_recorded(&rec, &frames)?;
     }
     for pair in frames.windows(2) {
         if pair[0].0 == pair[1].0 {
@@ -260,13 +306,6 @@ pub fn run(args: &JoinArgs) -> Result<()> {
                 pair[1].1.display()
             );
         }
-    }
-    if rec.files.is_empty() {
-        if !args.quiet {
-            eprintln!("vsi: note: no vsi-video sidecar beside the frames of {text:?}: joined as found, without checking that the clip is whole");
-        }
-    } else {
-        check_recorded(&rec, &frames)?;
     }
     let fps = args.fps.or(rec.fps).unwrap_or(clip::DEFAULT_FPS);
     let out = args.out.plan(fps, None)?;
@@ -314,6 +353,12 @@ pub fn run(args: &JoinArgs) -> Result<()> {
         "fps": fps,
         "frames": rec.frames.values().map(|(f, _)| f.clone()).collect::<Vec<_>>(),
     });
+    let mut json = json;
+    if let Some(serde_json::Value::Object(d)) = &rec.described {
+        for (k, v) in d {
+            json[k] = v.clone();
+        }
+    }
     let summary = out.finish(writer, json)?;
     if !args.quiet {
         let n = parts.len();

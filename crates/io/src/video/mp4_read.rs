@@ -154,9 +154,17 @@ impl Mp4Reader {
         let file = File::open(path).map_err(io_err)?;
         let size = file.metadata().map_err(io_err)?.len();
         let mp4 = guarded(|| mp4::Mp4Reader::read_header(BufReader::new(file), size))
-            .map_err(|e| format_err(path, format!("not a readable MP4 file: {e}")))?;
+            .map_err(|e| {
+                format_err(
+                    path,
+                    format!("cannot be read as an MP4 file ({e}); if it is a .mov with sound, drop the sound (ffmpeg -i IN -an -c copy OUT.mp4); if it is another kind of clip, give its frames as an image sequence (ffmpeg -i IN 'in/%04d.png')"),
+                )
+            })?;
         if mp4.is_fragmented() {
-            return Err(format_err(path, "fragmented MP4 files are not supported"));
+            return Err(format_err(
+                path,
+                "is a fragmented MP4, which vsi does not read: rewrite it whole (ffmpeg -i IN -c copy OUT.mp4)",
+            ));
         }
         let mut ids: Vec<u32> = mp4.tracks().keys().copied().collect();
         ids.sort_unstable();
@@ -172,7 +180,7 @@ impl Mp4Reader {
             return Err(format_err(
                 path,
                 format!(
-                    "video track {} is {kind}, not H.264 (avc1)",
+                    "video track {} is {kind}, not H.264 (avc1): {REENCODE_HINT}",
                     track.track_id()
                 ),
             ));
