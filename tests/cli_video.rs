@@ -779,3 +779,61 @@ fn the_mp4_plays_to_its_end_in_chromium() {
     );
     assert!(dom.contains("ended"), "played to the end: {dom}");
 }
+
+#[test]
+fn mp4_colours_are_read_with_the_matrix_and_range_the_stream_declares() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A flat patch of sRGB 200, 60, 40, encoded by ffmpeg three ways.
+    for (name, matrix, tag, range) in [
+        ("bt601-tv", "bt601", "smpte170m", "tv"),
+        ("bt601-pc", "bt601", "smpte170m", "pc"),
+        ("bt709-tv", "bt709", "bt709", "tv"),
+    ] {
+        let clip = d.join(format!("{name}.mp4"));
+        let made = std::process::Command::new("ffmpeg")
+            .args([
+                "-v",
+                "error",
+                "-y",
+                "-f",
+                "lavfi",
+                "-i",
+                "color=c=0xC83C28:s=64x48:r=10",
+            ])
+            .args(["-t", "0.3", "-vf"])
+            .arg(format!(
+                "scale=out_color_matrix={matrix}:out_range={range},format=yuv420p"
+            ))
+            .args(["-colorspace", tag, "-color_range", range, "-c:v", "libx264"])
+            .arg(&clip)
+            .status()
+            .is_ok_and(|s| s.success());
+        if !made {
+            eprintln!("note: no ffmpeg with libx264 on PATH; colour signalling not tested");
+            return;
+        }
+        let out = d.join(format!("{name}/%04d.png"));
+        vsi()
+            .args(["video", "ideal", "--input"])
+            .arg(&clip)
+            .args([
+                "--distance-m",
+                "inf",
+                "--arcmin-per-px",
+                "1",
+                "--quiet",
+                "-o",
+            ])
+            .arg(&out)
+            .assert()
+            .success();
+        let img = image::open(d.join(format!("{name}/0000.png")))
+            .unwrap()
+            .to_rgb8();
+        let px = img.get_pixel(32, 24).0;
+        for (got, want) in px.iter().zip([200u8, 60, 40]) {
+            assert!(got.abs_diff(want) <= 3, "{name}: {px:?}, not 200, 60, 40");
+        }
+    }
+}

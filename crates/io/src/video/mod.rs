@@ -6,9 +6,10 @@
 //! sRGB primaries are BT.709's, and limited range is what players assume (a full-range stream
 //! shows as `yuvj420p` and some players ignore its flag). The stream's VUI says so (BT.709
 //! primaries and matrix, sRGB transfer, limited range). Chroma is the mean of each 2 x 2 block
-//! and is read back by bilinear interpolation; [`Mp4Reader`] uses the same matrix and then
-//! decodes each channel as an 8-bit sRGB code, exactly as
-//! [`read_image`](crate::image_file::read_image) decodes an 8-bit PNG.
+//! and is read back by bilinear interpolation. [`Mp4Reader`] uses the matrix and range the
+//! stream's SPS declares (BT.709 for vsi's own files; an undeclared one is BT.709 from 720
+//! lines up and BT.601 below, as players assume) and then decodes each channel as an 8-bit
+//! sRGB code, exactly as [`read_image`](crate::image_file::read_image) decodes an 8-bit PNG.
 //!
 //! # Size
 //! 4:2:0 needs an even width and height. An odd size is padded by repeating the last column
@@ -46,6 +47,7 @@ mod apng;
 mod mp4_read;
 mod mp4_write;
 mod pattern;
+mod sps;
 mod writer;
 mod yuv;
 

@@ -15,6 +15,7 @@ use openh264::formats::YUVSource;
 use openh264::OpenH264API;
 
 use super::mp4_write::{NAL_IDR, NAL_TYPE_MASK};
+use super::sps::Signal;
 use super::yuv::{yuv420_to_rgb, YuvPlanes};
 use super::{VideoError, MAX_FRAMES};
 use crate::image_file::{srgb_decode_table, DecodedImage, Encoding, MAX_PIXELS};
@@ -51,6 +52,8 @@ pub struct Mp4Reader {
     flushed: bool,
     pending: VecDeque<[Vec<f32>; 3]>,
     lut: Vec<f32>,
+    /// The Y'CbCr matrix and range the stream declares.
+    signal: Signal,
 }
 
 fn format_err(path: &Path, what: impl Into<String>) -> VideoError {
@@ -223,6 +226,7 @@ impl Mp4Reader {
             parameter_sets.extend_from_slice(&nal.bytes);
         }
         let fps = track_fps(track);
+        let signal = Signal::of_sps(&avcc.sequence_parameter_sets[0].bytes, height as usize);
         let track_id = track.track_id();
         let decoder = Decoder::with_api_config(OpenH264API::from_source(), DecoderConfig::new())
             .map_err(|e| format_err(path, format!("cannot start the H.264 decoder: {e}")))?;
@@ -242,6 +246,7 @@ impl Mp4Reader {
             flushed: false,
             pending: VecDeque::new(),
             lut: srgb_decode_table(u8::MAX as u32),
+            signal,
         })
     }
 
@@ -322,8 +327,9 @@ impl Mp4Reader {
                         width: coded_w,
                         height: coded_h,
                     };
-                    let rgb = yuv420_to_rgb(&planes, self.width, self.height, &self.lut)
-                        .map_err(|what| frame_err(&self.path, frame, what))?;
+                    let rgb =
+                        yuv420_to_rgb(&planes, self.width, self.height, &self.lut, &self.signal)
+                            .map_err(|what| frame_err(&self.path, frame, what))?;
                     self.pending.push_back(rgb);
                 }
                 continue;
@@ -405,7 +411,7 @@ impl Mp4Reader {
             width: w,
             height: h,
         };
-        yuv420_to_rgb(&planes, self.width, self.height, &self.lut)
+        yuv420_to_rgb(&planes, self.width, self.height, &self.lut, &self.signal)
             .map(Some)
             .map_err(|what| frame_err(&self.path, frame, what))
     }

@@ -390,7 +390,7 @@ fn encode_speed_at_720p() {
     };
     let lut = crate::image_file::srgb_decode_table(u8::MAX as u32);
     let start = std::time::Instant::now();
-    super::yuv::yuv420_to_rgb(&planes, w, h, &lut).unwrap();
+    super::yuv::yuv420_to_rgb(&planes, w, h, &lut, &super::sps::Signal::BT709_LIMITED).unwrap();
     let to_rgb = start.elapsed().as_secs_f64();
     println!(
         "720p conversion: to YUV {:.1} ms, to RGB {:.1} ms",

@@ -1,5 +1,6 @@
-//! Linear RGB to and from 8-bit Y'CbCr 4:2:0, BT.709 matrix, limited ("TV") range, and the
-//! frame rate as a fraction.
+//! Linear RGB to and from 8-bit Y'CbCr 4:2:0 (written with the BT.709 matrix in limited
+//! ("TV") range; read with the matrix and range the stream declares), and the frame rate as a
+//! fraction.
 //!
 //! The encoder and [`super::Mp4Reader`] both go through here, so that a video vsi writes
 //! reads back with the colours it was given. The chroma of each 2 x 2 block is the mean of its
@@ -137,7 +138,16 @@ pub(crate) fn yuv420_to_rgb(
     width: usize,
     height: usize,
     lut: &[f32],
+    signal: &super::sps::Signal,
 ) -> Result<[Vec<f32>; 3], String> {
+    let (kr, kb) = (signal.kr, signal.kb);
+    let kg = 1.0 - kr - kb;
+    // Full range spans every code (H.273): Y' = code / 255, Pb = (code - 128) / 255.
+    let (y_black, y_span, c_span) = if signal.full_range {
+        (0.0, CODE_MAX, CODE_MAX)
+    } else {
+        (Y_BLACK, Y_SPAN, C_SPAN)
+    };
     let (cw, ch) = (p.width.div_ceil(2), p.height.div_ceil(2));
     let plane_ok = |len: usize, stride: usize, w: usize, h: usize| {
         stride >= w && h.checked_sub(1).is_none_or(|rows| rows * stride + w <= len)
@@ -169,12 +179,12 @@ pub(crate) fn yuv420_to_rgb(
                     let bottom = at(r1, c0) * (1.0 - fc) + at(r1, c1) * fc;
                     top * (1.0 - fr) + bottom * fr
                 };
-                let luma = (p.y[row * p.y_stride + col] as f32 - Y_BLACK) / Y_SPAN;
-                let pb = (bilinear(p.u) - C_ZERO) / C_SPAN;
-                let pr = (bilinear(p.v) - C_ZERO) / C_SPAN;
-                let r = luma + 2.0 * (1.0 - KR) * pr;
-                let b = luma + 2.0 * (1.0 - KB) * pb;
-                let g = (luma - KR * r - KB * b) / KG;
+                let luma = (p.y[row * p.y_stride + col] as f32 - y_black) / y_span;
+                let pb = (bilinear(p.u) - C_ZERO) / c_span;
+                let pr = (bilinear(p.v) - C_ZERO) / c_span;
+                let r = luma + 2.0 * (1.0 - kr) * pr;
+                let b = luma + 2.0 * (1.0 - kb) * pb;
+                let g = (luma - kr * r - kb * b) / kg;
                 *px = [r, g, b].map(|e| lut[code(e.clamp(0.0, 1.0) * CODE_MAX) as usize]);
             }
         });
