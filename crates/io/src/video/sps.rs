@@ -229,12 +229,22 @@ fn colour_description(nal: &[u8]) -> Option<(bool, Option<u32>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        // The SPS comes from the file: any bytes give a signal, never a panic.
+        #[test]
+        fn any_sps_bytes_give_a_signal(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
+            let s = Signal::of_sps(&bytes, 1080);
+            prop_assert!(s.kr > 0.0 && s.kb > 0.0 && s.kr + s.kb < 1.0);
+        }
+    }
 
     #[test]
     fn garbage_and_truncated_sps_fall_back_to_the_default() {
         assert_eq!(Signal::of_sps(&[], 1080), Signal::BT709_LIMITED);
         assert_eq!(Signal::of_sps(&[0x67, 0x64], 480), Signal::unspecified(480));
-        assert_eq!(Signal::of_sps(&[0x67; 40], 1080).full_range, false);
+        assert!(!Signal::of_sps(&[0x67; 40], 1080).full_range);
         assert_eq!(Signal::unspecified(480).kr, BT601.0);
     }
 }
