@@ -215,6 +215,7 @@ impl FourierEngine {
     }
 
     /// The pupil field `A exp(i 2 pi (W - V r^2 / 2) / lambda)` and its largest phase step.
+    #[cfg(test)]
     fn field(&self, v_d: f64) -> (Vec<Complex64>, f64) {
         self.pupil.field(v_d)
     }
@@ -271,10 +272,7 @@ impl FourierEngine {
 
     /// The PSF at defocus vergence `v_d` (diopters); with `strehl`, also the resolved peak.
     pub fn compute(&self, v_d: f64, strehl: bool) -> Result<WaveOutput, ComputeError> {
-        let (field, step) = self.field(v_d);
-        if step > std::f64::consts::PI {
-            return Err(ComputeError::PhaseAliasing { step_rad: step });
-        }
+        let (field, step) = self.pupil.checked_field(v_d)?;
         let n = self.layout.n;
         let q = self.layout.q;
         let size = self.grid.size;
@@ -290,15 +288,7 @@ impl FourierEngine {
                 out_row[fc / q] += v;
             }
         }
-        let total = (n * n) as f64 * self.pupil.amp2_sum;
-        let inside: f64 = data.iter().sum::<f64>().min(total);
-        if inside <= 0.0 {
-            return Err(ComputeError::EmptyWindow { size });
-        }
-        let dl_peak = self.pupil.amp_sum * self.pupil.amp_sum;
-        let centre: Complex64 = field.iter().sum();
-        let strehl_center = centre.norm_sqr() / dl_peak;
-        let strehl = strehl.then(|| {
+        let peak = strehl.then(|| {
             let (imax, _) =
                 fine_i
                     .iter()
@@ -306,15 +296,9 @@ impl FourierEngine {
                     .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
             let (gr, gc) = (imax / fine, imax % fine);
             let k = (big_h as f64 - gc as f64, big_h as f64 - gr as f64);
-            let best = self.pupil.refine_peak(&field, n, k, fine_i[imax]);
-            best / dl_peak
+            (k, fine_i[imax])
         });
-        Ok(WaveOutput {
-            psf: Psf::from_samples(size, self.grid.arcmin_per_px, data, 1.0 - inside / total)?,
-            strehl,
-            strehl_center,
-            max_phase_step_rad: step,
-        })
+        self.pupil.output(&field, n, self.grid, data, peak, step)
     }
 }
 

@@ -38,7 +38,6 @@ use crate::psf::fourier::{WaveOutput, MIN_PUPIL_SAMPLES, SLOPE_MARGIN};
 use crate::psf::options::{ComputeError, Grid};
 use crate::psf::pupil_field::PupilField;
 use crate::psf::smooth::{length_for, next_smooth};
-use crate::psf::Psf;
 use crate::wavefront::Wavefront;
 
 /// Longest period searched beyond the shortest allowed, as a fraction of it, for an FFT
@@ -322,10 +321,7 @@ impl NyquistEngine {
 
     /// The PSF at defocus vergence `v_d` (diopters); with `strehl`, also the resolved peak.
     pub fn compute(&self, v_d: f64, strehl: bool) -> Result<WaveOutput, ComputeError> {
-        let (field, step) = self.pupil.field(v_d);
-        if step > std::f64::consts::PI {
-            return Err(ComputeError::PhaseAliasing { step_rad: step });
-        }
+        let (field, step) = self.pupil.checked_field(v_d)?;
         let n = self.layout.n;
         let side = self.layout.side();
         let h = self.layout.half;
@@ -408,15 +404,7 @@ impl NyquistEngine {
         );
         // Exact integrals of a non-negative intensity; rounding may leave -1e-20.
         data.iter_mut().for_each(|v| *v = v.max(0.0));
-        let total = (n * n) as f64 * self.pupil.amp2_sum;
-        let inside: f64 = data.iter().sum::<f64>().min(total);
-        if inside <= 0.0 {
-            return Err(ComputeError::EmptyWindow { size });
-        }
-        let dl_peak = self.pupil.amp_sum * self.pupil.amp_sum;
-        let centre: Complex64 = field.iter().sum();
-        let strehl_center = centre.norm_sqr() / dl_peak;
-        let strehl = strehl.then(|| {
+        let peak = strehl.then(|| {
             let (best, kx, ky) =
                 peaks
                     .iter()
@@ -429,16 +417,9 @@ impl NyquistEngine {
                     k as f64
                 }
             };
-            self.pupil
-                .refine_peak(&field, n, (signed(kx), signed(ky)), best)
-                / dl_peak
+            ((signed(kx), signed(ky)), best)
         });
-        Ok(WaveOutput {
-            psf: Psf::from_samples(size, self.grid.arcmin_per_px, data, 1.0 - inside / total)?,
-            strehl,
-            strehl_center,
-            max_phase_step_rad: step,
-        })
+        self.pupil.output(&field, n, self.grid, data, peak, step)
     }
 }
 

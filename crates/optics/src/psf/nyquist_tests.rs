@@ -1,5 +1,6 @@
 use super::*;
 use crate::psf::fourier::{max_slope_mrad, FourierEngine, Layout, MAX_FFT};
+use crate::psf::Psf;
 
 /// The fine-grid reference with `q` samples a pixel (odd) on the same period and pupil
 /// samples as a Nyquist engine of period `period`: its midpoint sums converge to the exact

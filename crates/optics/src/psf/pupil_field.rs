@@ -16,7 +16,10 @@ use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 
 use crate::psf::chromatic::stiles_crawford_amplitude;
+use crate::psf::fourier::WaveOutput;
+use crate::psf::options::{ComputeError, Grid};
 use crate::psf::poly::CartesianPoly;
+use crate::psf::Psf;
 use crate::wavefront::Wavefront;
 
 /// Halvings of the step when refining the intensity peak by direct transforms.
@@ -220,6 +223,44 @@ impl PupilField {
                 s * Complex64::from_polar(1.0, w * (iy as f64 - h) * ky)
             })
             .sum()
+    }
+
+    /// [`PupilField::field`], refused when a phase step exceeds pi: the samples would alias.
+    pub fn checked_field(&self, v_d: f64) -> Result<(Vec<Complex64>, f64), ComputeError> {
+        let (field, step) = self.field(v_d);
+        if step > std::f64::consts::PI {
+            return Err(ComputeError::PhaseAliasing { step_rad: step });
+        }
+        Ok((field, step))
+    }
+
+    /// What both engines report of `field` (transformed with an `n`-point FFT, phase step
+    /// `step`) once its intensity is integrated over the output `grid` into `data`: the PSF
+    /// with the light outside its window (by Parseval, against the field's whole energy),
+    /// the Strehl ratio at the centre, and with `peak` (the sampled intensity peak's frequency
+    /// and value) the resolved peak's Strehl ratio. A window that holds no light is refused.
+    pub fn output(
+        &self,
+        field: &[Complex64],
+        n: usize,
+        grid: Grid,
+        data: Vec<f64>,
+        peak: Option<((f64, f64), f64)>,
+        step: f64,
+    ) -> Result<WaveOutput, ComputeError> {
+        let total = (n * n) as f64 * self.amp2_sum;
+        let inside: f64 = data.iter().sum::<f64>().min(total);
+        if inside <= 0.0 {
+            return Err(ComputeError::EmptyWindow { size: grid.size });
+        }
+        let dl_peak = self.amp_sum * self.amp_sum;
+        let centre: Complex64 = field.iter().sum();
+        Ok(WaveOutput {
+            psf: Psf::from_samples(grid.size, grid.arcmin_per_px, data, 1.0 - inside / total)?,
+            strehl: peak.map(|(k, best)| self.refine_peak(field, n, k, best) / dl_peak),
+            strehl_center: centre.norm_sqr() / dl_peak,
+            max_phase_step_rad: step,
+        })
     }
 
     /// The intensity peak near frequency `k` (FFT index units of an `n`-point FFT, value
