@@ -223,7 +223,10 @@ fn bad_clips_and_flags_exit_2_naming_the_frame_or_flag() {
     let d = dir.path();
     let out = d.join("x.mp4");
     let out = out.to_str().unwrap();
-    let base = ["video", "normal", "--mono", "--fov-deg", "30"];
+    // `vsi video normal --mono --fov-deg 30` with `args`, refused.
+    let refused_video = |args: &[&str]| {
+        refused(&[&["video", "normal", "--mono", "--fov-deg", "30"][..], args].concat())
+    };
     // A missing frame in the middle.
     let gap = d.join("gap");
     std::fs::create_dir_all(&gap).unwrap();
@@ -234,90 +237,24 @@ fn bad_clips_and_flags_exit_2_naming_the_frame_or_flag() {
         )
         .unwrap();
     }
-    let gap_pattern = gap.join("%04d.png");
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                gap_pattern.to_str().unwrap(),
-                "--distance-m",
-                "2",
-                "-o",
-                out,
-            ],
-        ]
-        .concat(),
-    );
+    let gap = gap.join("%04d.png");
+    let gap = gap.to_str().unwrap();
+    let e = refused_video(&["--frames", gap, "--distance-m", "2", "-o", out]);
     assert!(e.contains("0003"), "{e}");
     // Depth frames that do not match the clip's count.
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                &frames,
-                "--depth-frames",
-                gap_pattern.to_str().unwrap(),
-                "-o",
-                out,
-            ],
-        ]
-        .concat(),
-    );
+    let e = refused_video(&["--frames", &frames, "--depth-frames", gap, "-o", out]);
     assert!(e.contains("--depth-frames"), "{e}");
     // No depth at all; a shard to an MP4; a .png without --apng.
-    let e = refused(&[&base[..], &["--frames", &frames, "-o", out]].concat());
+    let e = refused_video(&["--frames", &frames, "-o", out]);
     assert!(e.contains("--depth-frames"), "{e}");
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                &frames,
-                "--depth-frames",
-                &depth,
-                "--shard",
-                "0/2",
-                "-o",
-                out,
-            ],
-        ]
-        .concat(),
-    );
+    let per_frame = ["--frames", &frames, "--depth-frames", &depth];
+    let e = refused_video(&[&per_frame[..], &["--shard", "0/2", "-o", out]].concat());
     assert!(e.contains("--shard"), "{e}");
     let png = d.join("x.png");
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                &frames,
-                "--depth-frames",
-                &depth,
-                "-o",
-                png.to_str().unwrap(),
-            ],
-        ]
-        .concat(),
-    );
+    let e = refused_video(&[&per_frame[..], &["-o", png.to_str().unwrap()]].concat());
     assert!(e.contains("--apng"), "{e}");
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                &frames,
-                "--distance-m",
-                "2",
-                "--fps",
-                "0",
-                "-o",
-                out,
-            ],
-        ]
-        .concat(),
-    );
+    let flat = ["--frames", &frames, "--distance-m", "2"];
+    let e = refused_video(&[&flat[..], &["--fps", "0", "-o", out]].concat());
     assert!(e.contains("--fps"), "{e}");
     // A frame of another size.
     let sizes = d.join("sizes");
@@ -326,29 +263,18 @@ fn bad_clips_and_flags_exit_2_naming_the_frame_or_flag() {
     image::RgbImage::new(W + 2, H)
         .save(sizes.join("0002.png"))
         .unwrap();
-    let e = refused(
-        &[
-            &base[..],
-            &[
-                "--frames",
-                sizes.join("%04d.png").to_str().unwrap(),
-                "--distance-m",
-                "2",
-                "-o",
-                out,
-            ],
-        ]
-        .concat(),
-    );
+    let sizes = sizes.join("%04d.png");
+    let e = refused_video(&[
+        "--frames",
+        sizes.to_str().unwrap(),
+        "--distance-m",
+        "2",
+        "-o",
+        out,
+    ]);
     assert!(e.contains("0002.png") && e.contains("98 x 64"), "{e}");
     // Writing into the clip's own frames.
-    let e = refused(
-        &[
-            &base[..],
-            &["--frames", &frames, "--distance-m", "2", "-o", &frames],
-        ]
-        .concat(),
-    );
+    let e = refused_video(&[&flat[..], &["-o", &frames]].concat());
     assert!(e.contains("input frames"), "{e}");
     assert!(!Path::new(out).exists() && !d.join("x.json").exists());
 }
