@@ -166,8 +166,10 @@ pub struct Step {
 
 /// Renders `steps` of `image` with `depth` into `writer`, the first and last `hold` more
 /// times (rendered once), calling `frame` after each frame; returns each frame's record.
+/// Each step is dropped once its frame is written: its simulator holds that frame's PSFs,
+/// which no later frame uses.
 pub fn play(
-    steps: &[Step],
+    steps: Vec<Step>,
     image: &LinearImage,
     depth: &DepthMap,
     hold: usize,
@@ -178,7 +180,7 @@ pub fn play(
     let mut index = 0u64;
     let last = steps.len() - 1;
     let mut previous: Option<render::Simulation> = None;
-    for (k, step) in steps.iter().enumerate() {
+    for (k, step) in steps.into_iter().enumerate() {
         let rendered = match previous.take() {
             Some(p) if step.repeat => p,
             _ => step
@@ -317,9 +319,17 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     out.check_memory(w, h, total, common.sim.memory_limit()?)?;
     let bar = FrameBar::new(common.quiet, total);
     let mut writer = out.create(w, h, total)?;
-    let frames_json = play(&steps, &image, &depth, hold, &mut writer, &|| bar.frame())?;
+    let optics = steps[0].simulator.optics();
+    let (eye, colour) = (
+        optics.eye.clone(),
+        if optics.channels.len() == 3 {
+            "rgb"
+        } else {
+            "mono"
+        },
+    );
+    let frames_json = play(steps, &image, &depth, hold, &mut writer, &|| bar.frame())?;
     let fps_run = bar.finish(total);
-    let first = &steps[0].simulator;
     let json = serde_json::json!({
         "vsi_version": env!("CARGO_PKG_VERSION"),
         "animation": kind,
@@ -333,8 +343,8 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         "seconds_moving": t.seconds,
         "hold_s": t.hold_s,
         "ease": format!("{:?}", t.ease).to_lowercase(),
-        "eye": first.optics().eye,
-        "colour": if first.optics().channels.len() == 3 { "rgb" } else { "mono" },
+        "eye": eye,
+        "colour": colour,
         "seconds": start.elapsed().as_secs_f64(),
         "frames": frames_json,
     });

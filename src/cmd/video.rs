@@ -85,7 +85,7 @@ pub enum VideoCommand {
 }
 
 /// Where the colour frames come from.
-pub enum Colour {
+enum Colour {
     /// A numbered sequence: (number, file).
     Frames(Vec<(u64, PathBuf)>),
     /// An MP4 clip.
@@ -125,7 +125,7 @@ impl Colour {
 }
 
 /// Where the depth comes from.
-pub enum Depths {
+enum Depths {
     /// One map per frame: (number, file).
     Frames(Vec<(u64, PathBuf)>),
     /// One map for every frame.
@@ -210,7 +210,14 @@ impl Plan {
         };
         let out = args.out.plan(fps, shard)?;
         if let VideoOutput::Sequence { pattern, .. } = &out.output {
-            no_frame_overwritten(pattern, &selected, &colour, &depths)?;
+            let mut inputs: Vec<&[(u64, PathBuf)]> = Vec::new();
+            if let Colour::Frames(f) = &colour {
+                inputs.push(f);
+            }
+            if let Depths::Frames(f) = &depths {
+                inputs.push(f);
+            }
+            no_frame_overwritten(pattern, &selected, &inputs)?;
         }
         let reading = args.depth_flags.reading(args.quiet)?;
         let angular = args.angular.angular()?;
@@ -231,21 +238,18 @@ impl Plan {
     }
 }
 
-/// Refuses an output sequence that would overwrite one of the clip's own frames.
+/// Refuses an output sequence whose frames `selected` would overwrite one of the input
+/// sequences' files.
 pub fn no_frame_overwritten(
     pattern: &FramePattern,
     selected: &[usize],
-    colour: &Colour,
-    depths: &Depths,
+    input_sequences: &[&[(u64, PathBuf)]],
 ) -> Result<()> {
     let canonical = |p: &Path| p.canonicalize().ok();
-    let mut inputs: HashSet<PathBuf> = HashSet::new();
-    if let Colour::Frames(f) = colour {
-        inputs.extend(f.iter().filter_map(|(_, p)| canonical(p)));
-    }
-    if let Depths::Frames(f) = depths {
-        inputs.extend(f.iter().filter_map(|(_, p)| canonical(p)));
-    }
+    let inputs: HashSet<PathBuf> = input_sequences
+        .iter()
+        .flat_map(|seq| seq.iter().filter_map(|(_, p)| canonical(p)))
+        .collect();
     for &i in selected {
         let out = pattern.path(i as u64);
         if let Some(c) = canonical(&out) {

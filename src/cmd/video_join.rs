@@ -19,7 +19,7 @@ use vsi_io::image_file::read_image;
 use vsi_io::video::{FramePattern, VideoOutput};
 
 use super::clip::{self, ClipOutputArgs};
-use super::video::{no_frame_overwritten, Colour, Depths};
+use super::video::no_frame_overwritten;
 
 /// Arguments of `vsi video join`.
 #[derive(Debug, Args)]
@@ -311,12 +311,7 @@ pub fn run(args: &JoinArgs) -> Result<()> {
     let out = args.out.plan(fps, None)?;
     if let VideoOutput::Sequence { pattern, .. } = &out.output {
         let sources: Vec<usize> = frames.iter().map(|&(i, _)| i as usize).collect();
-        no_frame_overwritten(
-            pattern,
-            &sources,
-            &Colour::Frames(frames.clone()),
-            &Depths::Flat(0.0),
-        )?;
+        no_frame_overwritten(pattern, &sources, &[&frames])?;
     }
     let mut writer = None;
     let mut size = None;
