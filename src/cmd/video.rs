@@ -382,17 +382,16 @@ pub fn run(args: &VideoArgs) -> Result<()> {
             pictures.push(r.image);
         }
         let picture = view::join_sides(pictures, &plan.eyes.labels)?;
-        if writer.is_none() {
-            let limit = args.sim.memory_limit()?;
-            let n_out = plan.selected.len();
-            plan.out
-                .check_memory(picture.width(), picture.height(), n_out, limit)?;
-        }
-        let w_out = writer.get_or_insert(plan.out.create(
-            picture.width(),
-            picture.height(),
-            plan.selected.len(),
-        )?);
+        // The writer (and its H.264 encoder) is made once, for the first frame's size.
+        let w_out = match &mut writer {
+            Some(w) => w,
+            None => {
+                let (pw, ph, n_out) = (picture.width(), picture.height(), plan.selected.len());
+                plan.out
+                    .check_memory(pw, ph, n_out, args.sim.memory_limit()?)?;
+                writer.insert(plan.out.create(pw, ph, n_out)?)
+            }
+        };
         w_out.push(
             pos as u64,
             picture.channels(),

@@ -329,7 +329,11 @@ pub fn run(args: &JoinArgs) -> Result<()> {
             ),
             Some(_) => {}
         }
-        let w = writer.get_or_insert(out.create(img.width, img.height, frames.len())?);
+        // Made once, for the first frame: `get_or_insert` would start an encoder per frame.
+        let w = match &mut writer {
+            Some(w) => w,
+            None => writer.insert(out.create(img.width, img.height, frames.len())?),
+        };
         let meta = match img.angular {
             Some(AngularSize::ArcminPerPx(a)) => clip::frame_meta(*i, a),
             _ => vsi_io::image_file::ImageMeta::default(),
