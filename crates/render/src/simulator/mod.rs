@@ -272,6 +272,26 @@ impl Simulator {
         Ok(plan_planes(depth, self.resolution.optics.spacing_d))
     }
 
+    /// The PSFs of `planes_d` at `arcmin_per_px`, from the cache or computed, with progress
+    /// counted in planes.
+    fn cached_planes(
+        &self,
+        planes_d: &[f64],
+        arcmin_per_px: f64,
+        progress: &dyn Progress,
+    ) -> Result<psfs::PlanesFound, SimulateError> {
+        let total = planes_d.len();
+        progress.update(Phase::Psfs, 0, total);
+        self.lock().planes(
+            &self.eye,
+            &self.resolution,
+            planes_d,
+            arcmin_per_px,
+            &|done| progress.update(Phase::Psfs, done, total),
+            &|| progress.cancelled(),
+        )
+    }
+
     /// Refuses a depth span that needs more than [`MAX_PLANES`] planes.
     fn check_span(&self, far_d: f64, near_d: f64) -> Result<(), SimulateError> {
         let spacing_d = self.resolution.optics.spacing_d;
@@ -324,17 +344,8 @@ impl Simulator {
                 spacing_d: self.resolution.optics.spacing_d,
             });
         }
-        let total = planes.len();
-        progress.update(Phase::Psfs, 0, total);
-        self.lock().planes(
-            &self.eye,
-            &self.resolution,
-            &planes,
-            arcmin_per_px,
-            &|done| progress.update(Phase::Psfs, done, total),
-            &|| progress.cancelled(),
-        )?;
-        Ok(total)
+        self.cached_planes(&planes, arcmin_per_px, progress)?;
+        Ok(planes.len())
     }
 
     /// The depth planes of `depth` with their PSFs at `arcmin_per_px` (from the cache or
@@ -346,14 +357,7 @@ impl Simulator {
         arcmin_per_px: f64,
     ) -> Result<(Vec<crate::DepthPlane>, RenderSettings), SimulateError> {
         let planes_d = self.plan(depth)?;
-        let found = self.lock().planes(
-            &self.eye,
-            &self.resolution,
-            &planes_d,
-            arcmin_per_px,
-            &|_| {},
-            &|| false,
-        )?;
+        let found = self.cached_planes(&planes_d, arcmin_per_px, &Silent)?;
         let planes = found.planes.iter().map(|p| (*p.plane).clone()).collect();
         Ok((planes, self.settings.clone()))
     }
@@ -384,16 +388,7 @@ impl Simulator {
         }
         let planes_d = self.plan(depth)?;
         let start = Instant::now();
-        let total = planes_d.len();
-        progress.update(Phase::Psfs, 0, total);
-        let found = self.lock().planes(
-            &self.eye,
-            &self.resolution,
-            &planes_d,
-            arcmin,
-            &|done| progress.update(Phase::Psfs, done, total),
-            &|| progress.cancelled(),
-        )?;
+        let found = self.cached_planes(&planes_d, arcmin, progress)?;
         let seconds_psf = start.elapsed().as_secs_f64();
         let start = Instant::now();
         let planes: Vec<&crate::DepthPlane> = found.planes.iter().map(|p| &*p.plane).collect();
