@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
+use optics::straylight::Straylight;
 use optics::morph::Morph;
 use optics::psf::Method;
 use optics::Eye;
@@ -21,7 +22,7 @@ use vsi_io::image_file::read_image;
 
 use super::clip::{self, ClipOutputArgs, FrameBar};
 use super::eye_source::EyeSourceArgs;
-use super::sim_args::{flag_error, SimArgs};
+use super::sim_args::{flag_error, PupilArg, SimArgs};
 use super::view::{self, AngularArgs};
 
 /// Longest animation accepted, holds excluded (seconds).
@@ -212,6 +213,18 @@ pub fn play(
     Ok(frames_json)
 }
 
+/// The straylight of a morph at `s` (0 before, 1 after): two measured values blend in
+/// log10(s), as the meter reports them; otherwise the nearer end's.
+fn morph_straylight(before: Option<Straylight>, after: Option<Straylight>, s: f64) -> Option<Straylight> {
+    match (before, after) {
+        (Some(Straylight::LogS(a)), Some(Straylight::LogS(b))) => {
+            Some(Straylight::LogS(a + s * (b - a)))
+        }
+        _ if s < 0.5 => before,
+        _ => after,
+    }
+}
+
 /// The steps of a focus pull of `eye` from vergence `from_d` to `to_d` (diopters) at the
 /// eased `positions`, with `base`'s options and `age_years` for the amplitude.
 pub fn focus_pull(
@@ -303,13 +316,28 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     let reading = p.depth_flags.reading(common.quiet)?;
     let angular = p.angular.angular()?;
     let positions = positions(t.ease, moving);
-    let steps = steps(cmd, common, &positions)?;
+    let checked = steps(cmd, common, &positions, None)?;
 
     let decoded = read_image(&p.image)?;
     let (w, h) = (decoded.width, decoded.height);
     let arcmin = view::picture_arcmin(angular, decoded.angular, (w, h), &p.image, common.quiet)?;
     common.sim.check_memory(w, h, 1)?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
+    // With --pupil-mm auto the steps were checked at the measured pupil; the picture's light
+    // now sets the pupil of every frame.
+    let steps = if common.sim.pupils(1)?[0] == PupilArg::Auto {
+        let first = super::scene::adapt(
+            Simulator::new(checked[0].simulator.eye(), &common.sim.options(1, Method::Auto)?[0])
+                .map_err(flag_error)?,
+            &common.sim,
+            Method::Auto,
+            &image,
+            common.quiet,
+        )?;
+        steps(cmd, common, &positions, Some(first.optics().pupil_mm))?
+    } else {
+        checked
+    };
     let depth = match (p.depth_flags.distance_m, &p.depth) {
         (Some(m), _) => DepthMap::uniform(w, h, view::flat_diopters(m)? as f32)?,
         (None, Some(path)) => reading.read(path, w, h)?,
@@ -363,9 +391,17 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
 
 /// The distinct frames of an animation, each with its simulator; every setting checked
 /// before the picture is read.
-fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result<Vec<Step>> {
+fn steps(
+    cmd: &AnimateCommand,
+    common: &CommonArgs,
+    positions: &[f64],
+    pupil_mm: Option<f64>,
+) -> Result<Vec<Step>> {
     let sim = &common.sim;
-    let base = sim.options(1, Method::Auto)?.remove(0);
+    let mut base = sim.options(1, Method::Auto)?.remove(0);
+    if pupil_mm.is_some() {
+        base.pupil_mm = pupil_mm;
+    }
     let resolve = |spec: &str| -> Result<Eye> {
         common
             .eye_source
@@ -433,6 +469,7 @@ fn steps(cmd: &AnimateCommand, common: &CommonArgs, positions: &[f64]) -> Result
                         source: before.source.clone(),
                         side: before.side,
                         wavefront: morph.at(s)?,
+                        straylight: morph_straylight(before.straylight, after.straylight, s),
                     };
                     Ok(Step {
                         position: s,

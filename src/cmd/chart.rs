@@ -198,6 +198,13 @@ pub fn run(args: &ChartArgs) -> Result<()> {
     };
     args.sim.check_memory(w, h, 1)?;
     let (image, depth_map) = chart_image(&chart)?;
+    let sim = super::scene::adapt(
+        sim,
+        &args.sim,
+        optics::psf::Method::Auto,
+        &image,
+        args.quiet,
+    )?;
     let bar = super::progress::Bar::new(args.quiet, "");
     let seen = sim.render(&image, &depth_map, &bar);
     bar.finish();

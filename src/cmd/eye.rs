@@ -464,6 +464,7 @@ fn fit(a: FitArgs) -> Result<()> {
         )),
         side: a.side.map(Side::from),
         wavefront: result.wavefront,
+        straylight: None,
     };
     save_eye(&a.output, &eye)?;
     let rx =
@@ -518,6 +519,7 @@ fn from_rx(a: FromRxArgs) -> Result<()> {
         )),
         side: None,
         wavefront,
+        straylight: None,
     };
     save_eye(&a.output, &eye)?;
     let w = &eye.wavefront;

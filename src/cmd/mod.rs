@@ -6,6 +6,7 @@ pub mod clip;
 pub mod demo;
 pub mod eye;
 pub mod eye_source;
+pub mod light;
 pub mod output;
 pub mod outputs;
 pub mod progress;

@@ -106,7 +106,7 @@ impl Plan {
 
 /// Runs `vsi render`.
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let plan = Plan::new(args)?;
+    let mut plan = Plan::new(args)?;
     let reading = Instant::now();
     let decoded = read_image(&args.image)?;
     let seconds_read_image = reading.elapsed().as_secs_f64();
@@ -118,9 +118,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         &args.image,
         args.quiet,
     )?;
-    let sims = &plan.eyes.simulators;
-    args.sim.check_memory(w, h, sims.len())?;
+    args.sim.check_memory(w, h, plan.eyes.simulators.len())?;
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
+    plan.eyes.adapt(&image, &args.sim, args.quiet)?;
+    let sims = &plan.eyes.simulators;
     let reading = Instant::now();
     let depth = match (args.depth_flags.distance_m, &args.depth) {
         (Some(m), _) => DepthMap::uniform(w, h, flat_diopters(m)? as f32)?,
@@ -138,7 +139,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         let out = out.with_context(|| format!("eye {:?}", sim.optics().eye))?;
         // The report is taken first so that the picture can move out, not be copied: at
         // 12 megapixels a copy is 144 MB more at the peak.
-        eyes.push(EyeReport::new(sim, &out, &plan.eyes.labels[i]));
+        eyes.push(EyeReport::new(
+            sim,
+            &out,
+            &plan.eyes.labels[i],
+            plan.eyes.adapted[i].as_ref(),
+        ));
         outputs.push(out.image);
     }
     let result = join_sides(outputs, &plan.eyes.labels)?;
@@ -155,6 +161,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         height: h,
         arcmin_per_px: arcmin,
         fov_deg: AngularSize::fov_deg_of(arcmin, w),
+        luminance_cd_m2: args.sim.light.luminance()?,
         eyes,
         seconds_read_image,
         seconds_read_depth,

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use render::adapting::AdaptedPupil;
 use render::{Simulation, Simulator};
 
 /// One wavelength channel: its wavelength and its focus shift from the measurement's.
@@ -40,13 +41,26 @@ pub struct EyeReport {
     pub exact: bool,
     pub edge_matting: bool,
     pub psfs_computed: usize,
+    /// The straylight added, in words (absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub straylight: Option<String>,
+    /// The light the straylight takes from the wavefront PSF (0 without).
+    pub scattered_fraction: f64,
+    /// How the picture's light set the pupil (`--pupil-mm auto` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pupil_from_light: Option<serde_json::Value>,
     pub seconds_psf: f64,
     pub seconds_render: f64,
 }
 
 impl EyeReport {
     /// The report of `sim`'s render `r`, labelled `label`.
-    pub fn new(sim: &Simulator, r: &Simulation, label: &str) -> EyeReport {
+    pub fn new(
+        sim: &Simulator,
+        r: &Simulation,
+        label: &str,
+        adapted: Option<&AdaptedPupil>,
+    ) -> EyeReport {
         let o = sim.optics();
         EyeReport {
             eye: o.eye.clone(),
@@ -80,6 +94,9 @@ impl EyeReport {
             exact: o.exact,
             edge_matting: o.edge_matting,
             psfs_computed: r.psfs_computed,
+            straylight: o.straylight.as_ref().map(|s| s.describe()),
+            scattered_fraction: o.scattered_fraction,
+            pupil_from_light: adapted.map(super::light::pupil_json),
             seconds_psf: r.seconds_psf,
             seconds_render: r.seconds_layers,
         }
@@ -122,6 +139,8 @@ pub struct Report {
     pub height: usize,
     pub arcmin_per_px: f64,
     pub fov_deg: f64,
+    /// What a linear 1.0 of the picture means (cd/m^2).
+    pub luminance_cd_m2: f64,
     pub eyes: Vec<EyeReport>,
     /// Seconds spent reading and decoding the picture.
     pub seconds_read_image: f64,

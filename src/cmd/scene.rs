@@ -22,6 +22,41 @@ pub fn simulator_for(
         .with_context(|| format!("--eye {spec}"))
 }
 
+/// `sim` again, or with `--pupil-mm auto` a simulator of its eye at the pupil the light of
+/// `picture` sets (said on stderr unless `quiet`, with a warning where the measured pupil
+/// limits it).
+pub fn adapt(
+    sim: render::Simulator,
+    args: &super::sim_args::SimArgs,
+    default_method: optics::psf::Method,
+    picture: &render::LinearImage,
+    quiet: bool,
+) -> Result<render::Simulator> {
+    if args.pupils(1)?[0] != super::sim_args::PupilArg::Auto {
+        return Ok(sim);
+    }
+    let eye = sim.eye().clone();
+    let adapting = render::adapting::Adapting::of(picture, args.light.luminance()?);
+    let age = super::light::pupil_age(args.ages(1)?[0]);
+    let p = render::adapting::adapted_pupil(&eye, adapting, age, args.light.eyes()?);
+    if !quiet {
+        eprintln!("vsi: {}", super::light::describe_pupil(&p));
+        if p.limited_by_measurement {
+            eprintln!(
+                "vsi: warning: the light would open the pupil to {:.2} mm, more than the {:.2} mm over which eye {:?} was measured; using {:.2} mm",
+                p.formula.diameter_mm, p.pupil_mm, eye.name, p.pupil_mm
+            );
+        }
+    }
+    let opts = render::SimulateOptions {
+        pupil_mm: Some(p.pupil_mm),
+        ..args.options(1, default_method)?.remove(0)
+    };
+    render::Simulator::new(&eye, &opts)
+        .map_err(super::sim_args::flag_error)
+        .with_context(|| format!("--eye {}", eye.name))
+}
+
 /// `keratoconus (5.00 mm pupil, colour, 23 planes, wave PSFs up to 91 px)`.
 pub fn seen_by(sim: &render::Simulator, seen: &render::Simulation) -> String {
     let o = sim.optics();
@@ -179,6 +214,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     args.sim.check_memory(w, h, 1)?;
     let image = scene::rasterize(&scene);
     let (linear, depth) = image.pictures()?;
+    let sim = adapt(sim, &args.sim, default_method, &linear, args.quiet)?;
     let bar = super::progress::Bar::new(args.quiet, "");
     let seen = sim.render(&linear, &depth, &bar);
     bar.finish();

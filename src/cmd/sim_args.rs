@@ -34,7 +34,9 @@ impl From<MethodArg> for Method {
 /// an eye (the argument `eye`: positional in `vsi render`, `--eye` elsewhere).
 #[derive(Debug, Clone, Args)]
 pub struct SimArgs {
-    /// Pupil diameter in mm [default: the eye's measured pupil; smaller is rescaled exactly,
+    /// Pupil diameter in mm, or auto: the pupil the picture's light sets (Watson & Yellott
+    /// 2012, from its mean luminance by --luminance, its angular area, --age and --eyes), at
+    /// most the measured one [default: the eye's measured pupil; smaller is rescaled exactly,
     /// larger is refused]. With --compare, "A,B" gives each eye its own.
     #[arg(long, value_name = "MM", allow_hyphen_values = true, requires = "eye")]
     pub pupil_mm: Option<String>,
@@ -45,7 +47,7 @@ pub struct SimArgs {
         alias = "accommodation-d",
         value_name = "D",
         allow_hyphen_values = true,
-        conflicts_with_all = ["fixate_m", "age"],
+        conflicts_with = "fixate_m",
         requires = "eye"
     )]
     pub accommodation_d: Option<String>,
@@ -54,8 +56,10 @@ pub struct SimArgs {
     /// 18.5 - 0.3 x age D (Hofstetter) for --age [default age: 20, 12.5 D].
     #[arg(long, value_name = "M", allow_hyphen_values = true, requires = "eye")]
     pub fixate_m: Option<String>,
-    /// Age in years, for the amplitude of accommodation; alone, the eye fixates infinity (a
-    /// hyperope accommodates what that age allows).
+    /// Age in years: the amplitude of accommodation (without --accommodation-D or
+    /// --fixate-m the eye fixates infinity, and a hyperope accommodates what that age
+    /// allows), the CIE straylight of --straylight cie, and the pupil of --pupil-mm auto.
+    /// With --compare, "A,B" gives each eye its own.
     #[arg(
         long,
         value_name = "YEARS",
@@ -114,6 +118,19 @@ pub struct SimArgs {
     /// Keep the wavefront's tilt (removed by default: it only shifts the picture).
     #[arg(long, requires = "eye")]
     pub keep_tilt: bool,
+    #[command(flatten)]
+    pub light: super::light::LightArgs,
+}
+
+/// A `--pupil-mm` value of one eye.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PupilArg {
+    /// The measured pupil.
+    Measured,
+    /// This diameter (mm).
+    Mm(f64),
+    /// The pupil the picture's light sets.
+    Auto,
 }
 
 /// `"A"` or `"A,B"` as one value per side (one value serves every side).
@@ -138,9 +155,53 @@ fn per_side(flag: &str, text: &Option<String>, sides: usize) -> Result<Vec<Optio
 }
 
 impl SimArgs {
-    /// The simulator's options for each of `sides` eyes.
+    /// Each eye's `--pupil-mm`: measured, a diameter, or auto.
+    pub fn pupils(&self, sides: usize) -> Result<Vec<PupilArg>> {
+        let Some(text) = &self.pupil_mm else {
+            return Ok(vec![PupilArg::Measured; sides]);
+        };
+        let auto: Vec<bool> = text
+            .split(',')
+            .map(|v| v.trim().eq_ignore_ascii_case("auto"))
+            .collect();
+        // The numbers are checked as any per-eye value, auto standing in as 0.
+        let numbers: String = text
+            .split(',')
+            .zip(&auto)
+            .map(|(v, &a)| if a { "0" } else { v })
+            .collect::<Vec<_>>()
+            .join(",");
+        let values = per_side("--pupil-mm", &Some(numbers), sides)?;
+        Ok((0..sides)
+            .map(|i| {
+                let a = if auto.len() == 1 { auto[0] } else { auto[i] };
+                match (a, values[i]) {
+                    (true, _) => PupilArg::Auto,
+                    (false, Some(mm)) => PupilArg::Mm(mm),
+                    (false, None) => PupilArg::Measured,
+                }
+            })
+            .collect())
+    }
+
+    /// Each eye's `--age`.
+    pub fn ages(&self, sides: usize) -> Result<Vec<Option<f64>>> {
+        per_side("--age", &self.age, sides)
+    }
+
+    /// The simulator's options for each of `sides` eyes (an auto pupil as the measured one
+    /// until the picture's light is known: [`super::view::Eyes::adapt`]).
     pub fn options(&self, sides: usize, default_method: Method) -> Result<Vec<SimulateOptions>> {
-        let pupil = per_side("--pupil-mm", &self.pupil_mm, sides)?;
+        let pupil: Vec<Option<f64>> = self
+            .pupils(sides)?
+            .into_iter()
+            .map(|p| match p {
+                PupilArg::Mm(mm) => Some(mm),
+                PupilArg::Measured | PupilArg::Auto => None,
+            })
+            .collect();
+        self.light.luminance()?;
+        self.light.eyes()?;
         let accommodation = per_side("--accommodation-D", &self.accommodation_d, sides)?;
         let fixate = per_side("--fixate-m", &self.fixate_m, sides)?;
         let age = per_side("--age", &self.age, sides)?;
@@ -151,6 +212,10 @@ impl SimArgs {
         };
         let method = self.method.map_or(default_method, Into::into);
         let rays = super::count("--rays", self.rays, MAX_RAYS)?;
+        let straylight: Vec<_> = age
+            .iter()
+            .map(|&a| self.light.straylight(a))
+            .collect::<Result<_>>()?;
         Ok((0..sides)
             .map(|i| SimulateOptions {
                 pupil_mm: pupil[i],
@@ -169,6 +234,7 @@ impl SimArgs {
                 exact: self.exact,
                 edge_matting: !self.no_edge_matting,
                 keep_tilt: self.keep_tilt,
+                straylight: straylight[i],
                 ..SimulateOptions::default()
             })
             .collect())

@@ -307,12 +307,31 @@ pub fn run(args: &VideoArgs) -> Result<()> {
     let mut fixed_depth: Option<DepthMap> = None;
     let mut frames_json = Vec::new();
     let mut eye_reports: Vec<EyeReport> = Vec::new();
-    let sims = &plan.eyes.simulators;
+    // An auto pupil is set by the clip's first frame, whichever frames this run renders, so
+    // that the shards of a clip see it with one pupil.
+    let needs_light = plan.eyes.needs_light();
     for pos in 0..last.map_or(0, |l| l + 1) {
-        let Some((decoded, source)) = plan.colour.frame(pos, wanted.contains(&pos))? else {
+        let want = wanted.contains(&pos);
+        let Some((decoded, source)) = plan.colour.frame(pos, want || (pos == 0 && needs_light))?
+        else {
             continue;
         };
         let (w, h) = (decoded.width, decoded.height);
+        if pos == 0 && needs_light {
+            let a = view::picture_arcmin(
+                plan.angular,
+                decoded.angular,
+                (w, h),
+                Path::new(&source),
+                true,
+            )?;
+            let first = LinearImage::new(w, h, a, decoded.channels.clone())?;
+            plan.eyes.adapt(&first, &args.sim, args.quiet)?;
+            if !want {
+                continue;
+            }
+        }
+        let sims = &plan.eyes.simulators;
         match size {
             None => {
                 arcmin = view::picture_arcmin(
@@ -377,7 +396,12 @@ pub fn run(args: &VideoArgs) -> Result<()> {
                 "seconds_layers": r.seconds_layers,
             }));
             if eye_reports.len() < sims.len() {
-                eye_reports.push(EyeReport::new(sim, &r, &plan.eyes.labels[i]));
+                eye_reports.push(EyeReport::new(
+                    sim,
+                    &r,
+                    &plan.eyes.labels[i],
+                    plan.eyes.adapted[i].as_ref(),
+                ));
             }
             pictures.push(r.image);
         }
@@ -406,7 +430,7 @@ pub fn run(args: &VideoArgs) -> Result<()> {
         bar.frame();
     }
     // The first frame's report counted only that frame's PSFs; the clip's are these.
-    for (report, sim) in eye_reports.iter_mut().zip(sims) {
+    for (report, sim) in eye_reports.iter_mut().zip(&plan.eyes.simulators) {
         report.psfs_computed = sim.psfs_computed();
     }
     let frames = frames_json.len();
@@ -434,7 +458,8 @@ pub fn run(args: &VideoArgs) -> Result<()> {
             Depths::Flat(m) => format!("flat at {m} m"),
         },
         "eyes": eye_reports,
-        "psfs_computed": sims.iter().map(|s| s.psfs_computed()).sum::<usize>(),
+        "luminance_cd_m2": args.sim.light.luminance()?,
+        "psfs_computed": plan.eyes.simulators.iter().map(|s| s.psfs_computed()).sum::<usize>(),
         "seconds": start.elapsed().as_secs_f64(),
         "frames_per_second_rendered": fps_run,
         "frames": frames_json,

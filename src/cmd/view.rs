@@ -12,11 +12,12 @@ use clap::Args;
 use optics::psf::options::{MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
 use optics::psf::Method;
 use raster::AngularSize;
-use render::{DepthMap, LinearImage, Simulator};
+use render::adapting::{adapted_pupil, Adapting, AdaptedPupil};
+use render::{DepthMap, LinearImage, SimulateOptions, Simulator};
 use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
 
 use super::eye_source::{EyeSourceArgs, SideArg};
-use super::sim_args::{flag_error, SimArgs};
+use super::sim_args::{flag_error, PupilArg, SimArgs};
 
 /// Relative difference between a file's recorded angular size and a flag's beyond which vsi
 /// warns (the flag wins).
@@ -157,6 +158,10 @@ pub struct Eyes {
     pub simulators: Vec<Simulator>,
     /// Their labels (names, or --labels).
     pub labels: Vec<String>,
+    /// Each eye's options and whether its pupil waits for the picture's light.
+    options: Vec<(SimulateOptions, bool)>,
+    /// The pupils the picture's light set, for the eyes with `--pupil-mm auto`.
+    pub adapted: Vec<Option<AdaptedPupil>>,
 }
 
 impl Eyes {
@@ -201,7 +206,62 @@ impl Eyes {
                 l
             }
         };
-        Ok(Eyes { simulators, labels })
+        let auto = sim.pupils(specs.len())?;
+        let options = options
+            .into_iter()
+            .zip(auto)
+            .map(|(o, p)| (o, p == PupilArg::Auto))
+            .collect();
+        Ok(Eyes {
+            adapted: vec![None; simulators.len()],
+            simulators,
+            labels,
+            options,
+        })
+    }
+
+    /// Sets the pupil of each eye with `--pupil-mm auto` from the light of `picture` (the
+    /// first frame of a clip), warning (unless `quiet`) where the eye's measured pupil is
+    /// smaller than the one that light would open.
+    pub fn adapt(&mut self, picture: &LinearImage, sim: &SimArgs, quiet: bool) -> Result<()> {
+        let white = sim.light.luminance()?;
+        let eyes = sim.light.eyes()?;
+        let ages = sim.ages(self.simulators.len())?;
+        let adapting = Adapting::of(picture, white);
+        for (i, (opts, auto)) in self.options.iter().enumerate() {
+            if !auto {
+                continue;
+            }
+            let eye = self.simulators[i].eye().clone();
+            let p = adapted_pupil(&eye, adapting, super::light::pupil_age(ages[i]), eyes);
+            if !quiet {
+                eprintln!("vsi: eye {:?}: {}", eye.name, super::light::describe_pupil(&p));
+            }
+            if p.limited_by_measurement && !quiet {
+                eprintln!(
+                    "vsi: warning: eye {:?}: the light ({:.3e} cd/m2 mean) would open the pupil to {:.2} mm, more than the {:.2} mm over which the eye was measured; using {:.2} mm",
+                    eye.name,
+                    adapting.luminance_cd_m2,
+                    p.formula.diameter_mm,
+                    p.pupil_mm,
+                    p.pupil_mm
+                );
+            }
+            let opts = SimulateOptions {
+                pupil_mm: Some(p.pupil_mm),
+                ..opts.clone()
+            };
+            self.simulators[i] = Simulator::new(&eye, &opts)
+                .map_err(flag_error)
+                .with_context(|| format!("eye {:?}", eye.name))?;
+            self.adapted[i] = Some(p);
+        }
+        Ok(())
+    }
+
+    /// Whether any eye's pupil waits for the picture's light.
+    pub fn needs_light(&self) -> bool {
+        self.options.iter().any(|(_, auto)| *auto)
     }
 
     /// The prefix of eye `i`'s progress bar: its label when there are two.

@@ -1,5 +1,6 @@
 //! An eye: a measured wavefront with the facts that identify it.
 
+use crate::straylight::Straylight;
 use crate::wavefront::Wavefront;
 
 /// Which eye a measurement is of.
@@ -22,4 +23,7 @@ pub struct Eye {
     pub side: Option<Side>,
     /// The wave aberration over the measured pupil.
     pub wavefront: Wavefront,
+    /// The eye's measured wide-angle scatter, when known (a clinical straylight value, or a
+    /// preset's value from the literature); the simulator uses it unless told otherwise.
+    pub straylight: Option<Straylight>,
 }

@@ -13,7 +13,9 @@ pub mod ordering;
 pub mod presets;
 pub mod psf;
 pub mod pupil;
+pub mod pupil_light;
 pub mod refraction;
+pub mod straylight;
 pub mod wavefront;
 pub mod zernike;
 

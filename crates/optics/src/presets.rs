@@ -7,6 +7,7 @@
 
 use crate::eye::{Eye, Side};
 use crate::refraction::{wavefront_from_rx, SpheroCylinder};
+use crate::straylight::Straylight;
 use crate::wavefront::Wavefront;
 
 /// Wavelength (nm) for presets whose source gives none: the peak of photopic sensitivity.
@@ -38,7 +39,16 @@ pub struct Preset {
     pub wavelength_nm: f64,
     side: Option<Side>,
     data: Data,
+    /// Straylight parameter log10(s) from the literature, where the preset's condition
+    /// scatters more than a normal eye.
+    straylight_log_s: Option<f64>,
 }
+
+/// Straylight of eyes with cataract, log10(s) (C-Quant): the mean over 1443 eyes of the three
+/// common morphologies, 1.22 nuclear (592 eyes), 1.26 cortical (776), 1.48 posterior
+/// subcapsular (75), in Labuz, Reus & van den Berg's review (J Ophthalmol 2017, 5649532);
+/// a healthy young eye measures about 0.9.
+pub const CATARACT_STRAYLIGHT_LOG_S: f64 = 1.25;
 
 /// Thibos, Hong, Bradley & Cheng 2002, mean of 200 normal eyes at 6 mm (j = 0..=14).
 const NORMAL: [f64; 15] = [
@@ -81,6 +91,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: DEFAULT_WAVELENGTH_NM,
         side: None,
         data: Data::Coefficients(&[]),
+        straylight_log_s: None,
     },
     Preset {
         name: "normal",
@@ -91,6 +102,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: DEFAULT_WAVELENGTH_NM,
         side: None,
         data: Data::Coefficients(&NORMAL),
+        straylight_log_s: None,
     },
     Preset {
         name: "myopia",
@@ -105,6 +117,7 @@ pub const PRESETS: &[Preset] = &[
             cylinder_d: 0.0,
             axis_deg: 0.0,
         }),
+        straylight_log_s: None,
     },
     Preset {
         name: "astigmatism",
@@ -119,6 +132,7 @@ pub const PRESETS: &[Preset] = &[
             cylinder_d: -1.5,
             axis_deg: 90.0,
         }),
+        straylight_log_s: None,
     },
     Preset {
         name: "keratoconus",
@@ -129,6 +143,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: 470.0,
         side: None,
         data: Data::Coefficients(&KERATOCONUS),
+        straylight_log_s: None,
     },
     Preset {
         name: "post-lasik",
@@ -139,6 +154,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: 460.0,
         side: None,
         data: Data::Coefficients(&POST_LASIK),
+        straylight_log_s: None,
     },
     Preset {
         name: "presbyopic-lasik",
@@ -149,6 +165,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: 460.0,
         side: None,
         data: Data::Coefficients(&PRESBYOPIC_LASIK),
+        straylight_log_s: None,
     },
     Preset {
         name: "cataract",
@@ -159,6 +176,7 @@ pub const PRESETS: &[Preset] = &[
         wavelength_nm: 600.0,
         side: Some(Side::OS),
         data: Data::Coefficients(&CATARACT),
+        straylight_log_s: Some(CATARACT_STRAYLIGHT_LOG_S),
     },
 ];
 
@@ -177,6 +195,9 @@ impl Preset {
             source: Some(self.source.to_string()),
             side: self.side,
             wavefront,
+            straylight: self
+                .straylight_log_s
+                .map(|s| Straylight::log_s(s).expect("preset straylight is in range")),
         }
     }
 }

@@ -16,6 +16,7 @@ fn eye(coefficients: Vec<f64>, pupil_mm: f64, lambda_nm: f64) -> Eye {
         source: None,
         side: None,
         wavefront: Wavefront::new(coefficients, pupil_mm, lambda_nm).unwrap(),
+        straylight: None,
     }
 }
 

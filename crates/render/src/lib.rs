@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod accommodation;
+pub mod adapting;
 mod composite;
 mod convolve;
 mod fft;
@@ -42,8 +43,10 @@ mod matte;
 pub mod pipeline;
 mod resample;
 pub mod simulator;
+mod straylight;
 #[cfg(test)]
 mod test_support;
+mod wide_fft;
 
 pub use convolve::Method;
 pub use layers::{default_spacing_d, plan_planes, Rect};
@@ -51,6 +54,7 @@ pub use pipeline::{render, DepthPlane, LayerStats, PlanePsf, RenderSettings, Ren
 pub use raster::{linear_to_srgb, srgb_to_linear, DepthMap, ImageError, LinearImage};
 pub use simulator::{
     Accommodation, Phase, Progress, SimulateError, SimulateOptions, Simulation, Simulator, Spectrum,
+    StraylightChoice,
 };
 
 /// Inputs the renderer refuses.

@@ -17,7 +17,9 @@ use optics::psf::options::{MethodUsed, MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
 use optics::psf::ComputeError;
 use optics::Eye;
 
-pub use options::{Accommodation, ChannelOptics, Optics, SimulateOptions, Spectrum};
+pub use options::{
+    Accommodation, ChannelOptics, Optics, SimulateOptions, Spectrum, StraylightChoice,
+};
 pub use psfs::PSF_WINDOW_LOSS;
 
 use crate::pipeline::render_cancellable;
@@ -366,10 +368,11 @@ impl Simulator {
     /// plane's PSF and each layer, and can stop the work.
     pub fn render(
         &self,
-        image: &LinearImage,
+        image_in: &LinearImage,
         depth: &DepthMap,
         progress: &dyn Progress,
     ) -> Result<Simulation, SimulateError> {
+        let image = image_in;
         let arcmin = image.arcmin_per_px();
         if arcmin > MAX_ARCMIN_PER_PX {
             return Err(SimulateError::Setting {
@@ -400,8 +403,12 @@ impl Simulator {
             &|done, total| progress.update(Phase::Layers, done, total),
             &|| progress.cancelled(),
         )?;
+        let mut image = rendered.image;
+        if let Some(model) = &self.resolution.optics.straylight {
+            crate::straylight::add_straylight(&mut image, image_in, model);
+        }
         Ok(Simulation {
-            image: rendered.image,
+            image,
             methods: found.planes.iter().map(|p| p.method).collect(),
             psf_sizes: found.planes.iter().map(|p| p.size).collect(),
             psf_energy_lost: found

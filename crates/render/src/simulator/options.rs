@@ -10,6 +10,7 @@ use optics::psf::chromatic::{refraction_shift_d, RGB_WAVELENGTHS_NM};
 use optics::psf::options::{Resolved, DEFAULT_RAYS, MAX_VERGENCE_D};
 use optics::psf::{ComputeError, Method, PsfOptions, WaveEngine};
 use optics::refraction::{PowerVector, RefractionMethod};
+use optics::straylight::Straylight;
 use optics::Eye;
 
 use super::SimulateError;
@@ -86,6 +87,20 @@ pub struct SimulateOptions {
     /// The Fourier engine of the wave method: the default Nyquist engine, or the slow
     /// fine-grid reference that benchmarks and tests compare it with.
     pub wave_engine: WaveEngine,
+    /// The eye's wide-angle scatter.
+    pub straylight: StraylightChoice,
+}
+
+/// Which straylight a simulation adds ([`optics::straylight`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum StraylightChoice {
+    /// The eye's own ([`Eye::straylight`]), none if it has none.
+    #[default]
+    Eye,
+    /// None.
+    Off,
+    /// This model.
+    Model(Straylight),
 }
 
 impl Default for SimulateOptions {
@@ -101,6 +116,7 @@ impl Default for SimulateOptions {
             edge_matting: true,
             keep_tilt: false,
             wave_engine: WaveEngine::Nyquist,
+            straylight: StraylightChoice::Eye,
         }
     }
 }
@@ -142,6 +158,10 @@ pub struct Optics {
     pub exact: bool,
     /// Occluding edges matted.
     pub edge_matting: bool,
+    /// The straylight added, if any.
+    pub straylight: Option<Straylight>,
+    /// The fraction of light the straylight takes from the wavefront PSF's core (0 without).
+    pub scattered_fraction: f64,
 }
 
 /// The options checked against an eye: the public [`Optics`] and what the PSF engines need.
@@ -215,6 +235,11 @@ impl SimulateOptions {
                 ))
             }
         };
+        let straylight = match self.straylight {
+            StraylightChoice::Eye => eye.straylight,
+            StraylightChoice::Off => None,
+            StraylightChoice::Model(s) => Some(s),
+        };
         let measured = eye.wavefront.wavelength_nm();
         let channels: Vec<Resolved> = wavelengths
             .iter()
@@ -246,6 +271,8 @@ impl SimulateOptions {
             rays: self.rays,
             exact: self.exact,
             edge_matting: self.edge_matting,
+            straylight,
+            scattered_fraction: straylight.map_or(0.0, |s| s.scattered_fraction()),
         };
         Ok(Resolution {
             optics,
