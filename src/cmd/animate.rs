@@ -11,9 +11,9 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
-use optics::straylight::Straylight;
 use optics::morph::Morph;
 use optics::psf::Method;
+use optics::straylight::Straylight;
 use optics::Eye;
 use raster::AngularSize;
 use render::simulator::Silent;
@@ -215,7 +215,11 @@ pub fn play(
 
 /// The straylight of a morph at `s` (0 before, 1 after): two measured values blend in
 /// log10(s), as the meter reports them; otherwise the nearer end's.
-fn morph_straylight(before: Option<Straylight>, after: Option<Straylight>, s: f64) -> Option<Straylight> {
+fn morph_straylight(
+    before: Option<Straylight>,
+    after: Option<Straylight>,
+    s: f64,
+) -> Option<Straylight> {
     match (before, after) {
         (Some(Straylight::LogS(a)), Some(Straylight::LogS(b))) => {
             Some(Straylight::LogS(a + s * (b - a)))
@@ -327,8 +331,11 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     // now sets the pupil of every frame.
     let steps = if common.sim.pupils(1)?[0] == PupilArg::Auto {
         let first = super::scene::adapt(
-            Simulator::new(checked[0].simulator.eye(), &common.sim.options(1, Method::Auto)?[0])
-                .map_err(flag_error)?,
+            Simulator::new(
+                checked[0].simulator.eye(),
+                &common.sim.options(1, Method::Auto)?[0],
+            )
+            .map_err(flag_error)?,
             &common.sim,
             Method::Auto,
             &image,

@@ -28,14 +28,29 @@ pub struct LightArgs {
     /// and --pigmentation); or a measured straylight parameter log10(s), as a C-Quant meter
     /// reports it (about 0.9 young, 1.2-1.4 at 70, 1.5-2 with cataract) [default: the eye's
     /// own value (the cataract preset's), else none].
-    #[arg(long, value_name = "none|cie|S", allow_hyphen_values = true, requires = "eye")]
+    #[arg(
+        long,
+        value_name = "none|cie|S",
+        allow_hyphen_values = true,
+        requires = "eye"
+    )]
     pub straylight: Option<String>,
     /// Ocular pigmentation for --straylight cie: 0 dark brown, 0.5 brown, 1.0 blue-green,
     /// 1.2 very light blue [default: 0.5].
-    #[arg(long, value_name = "P", allow_negative_numbers = true, requires = "straylight")]
+    #[arg(
+        long,
+        value_name = "P",
+        allow_negative_numbers = true,
+        requires = "straylight"
+    )]
     pub pigmentation: Option<f64>,
     /// Eyes open, for --pupil-mm auto: 1 or 2.
-    #[arg(long, value_name = "1|2", default_value_t = 2, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "1|2",
+        default_value_t = 2,
+        allow_negative_numbers = true
+    )]
     pub eyes: i64,
 }
 

@@ -12,7 +12,7 @@ use clap::Args;
 use optics::psf::options::{MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
 use optics::psf::Method;
 use raster::AngularSize;
-use render::adapting::{adapted_pupil, Adapting, AdaptedPupil};
+use render::adapting::{adapted_pupil, AdaptedPupil, Adapting};
 use render::{DepthMap, LinearImage, SimulateOptions, Simulator};
 use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
 
@@ -235,7 +235,11 @@ impl Eyes {
             let eye = self.simulators[i].eye().clone();
             let p = adapted_pupil(&eye, adapting, super::light::pupil_age(ages[i]), eyes);
             if !quiet {
-                eprintln!("vsi: eye {:?}: {}", eye.name, super::light::describe_pupil(&p));
+                eprintln!(
+                    "vsi: eye {:?}: {}",
+                    eye.name,
+                    super::light::describe_pupil(&p)
+                );
             }
             if p.limited_by_measurement && !quiet {
                 eprintln!(

@@ -225,6 +225,7 @@ pub fn parse_eye_csv(text: &str, path: &Path, params: CsvEyeParams) -> Result<Ey
         source: Some(path.display().to_string()),
         side: None,
         wavefront,
+        straylight: None,
     })
 }
 

@@ -489,6 +489,7 @@ impl Reader<'_> {
             source: source.or_else(|| Some(self.path.display().to_string())),
             side,
             wavefront,
+            straylight: None,
         })
     }
 

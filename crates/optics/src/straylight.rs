@@ -195,9 +195,9 @@ impl Straylight {
             Straylight::Cie {
                 age_years,
                 pigmentation,
-            } => format!(
-                "CIE 146:2002 glare equation, age {age_years}, pigmentation {pigmentation}"
-            ),
+            } => {
+                format!("CIE 146:2002 glare equation, age {age_years}, pigmentation {pigmentation}")
+            }
             Straylight::LogS(log_s) => format!("straylight parameter log10(s) = {log_s}"),
         }
     }

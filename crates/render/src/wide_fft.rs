@@ -226,7 +226,10 @@ mod tests {
             let fast = convolve((w, h), &[&field], &k).remove(0);
             let slow = direct((w, h), &field, &k);
             for (a, b) in fast.iter().zip(&slow) {
-                assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "r {rx},{ry}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < 1e-9 * b.abs().max(1.0),
+                    "r {rx},{ry}: {a} vs {b}"
+                );
             }
         }
     }

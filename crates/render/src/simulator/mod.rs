@@ -20,7 +20,7 @@ use optics::Eye;
 pub use options::{
     Accommodation, ChannelOptics, Optics, SimulateOptions, Spectrum, StraylightChoice,
 };
-pub use psfs::PSF_WINDOW_LOSS;
+pub use psfs::{HALO_FLOOR, PSF_WINDOW_LOSS};
 
 use crate::pipeline::render_cancellable;
 use crate::{plan_planes, DepthMap, LinearImage, RenderError, RenderSettings};
@@ -168,6 +168,8 @@ pub struct Simulation {
     pub seconds_psf: f64,
     /// Seconds spent on layers.
     pub seconds_layers: f64,
+    /// Seconds spent adding straylight (0 without).
+    pub seconds_straylight: f64,
 }
 
 impl Simulation {
@@ -403,6 +405,8 @@ impl Simulator {
             &|done, total| progress.update(Phase::Layers, done, total),
             &|| progress.cancelled(),
         )?;
+        let seconds_layers = start.elapsed().as_secs_f64();
+        let start = Instant::now();
         let mut image = rendered.image;
         if let Some(model) = &self.resolution.optics.straylight {
             crate::straylight::add_straylight(&mut image, image_in, model);
@@ -425,7 +429,8 @@ impl Simulator {
             planes_reused: found.reused,
             planes_d,
             seconds_psf,
-            seconds_layers: start.elapsed().as_secs_f64(),
+            seconds_layers,
+            seconds_straylight: start.elapsed().as_secs_f64(),
         })
     }
 }

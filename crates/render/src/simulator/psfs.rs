@@ -8,7 +8,9 @@
 //! its border is doubled, except that a wave PSF may also lose its Airy tail beyond the window,
 //! `2 lambda / (pi^2 p theta)` at half-width `theta` (times [`DIFFRACTION_TAIL_MARGIN`]):
 //! that tail falls only as `1 / theta`, so doubling for it would never end. Windows stop at
-//! [`MAX_SIZE`]; what such a window loses is reported, not hidden.
+//! [`MAX_SIZE`]; what such a window loses is reported, not hidden. A wave PSF brighter than
+//! [`HALO_FLOOR`] of its peak anywhere on its border is doubled too, so that the rings and
+//! halo a lamp shows at night are not cut off.
 //!
 //! The cache is keyed by the plane's dioptric distance and the picture's arcmin per pixel;
 //! everything else that shapes a PSF (eye, pupil, wavelengths, accommodation, method, rays) is
@@ -28,6 +30,9 @@ use crate::{DepthPlane, PlanePsf};
 
 /// Light a PSF window may lose at its border before the window is enlarged.
 pub const PSF_WINDOW_LOSS: f64 = 1e-3;
+/// Brightest a wave PSF may be at its window's border, against its peak: a lamp's halo at
+/// night is seen down to about this far below the lamp, so no window may cut it brighter.
+pub const HALO_FLOOR: f64 = 1e-4;
 /// Factor on the Airy tail that a wave PSF may lose beyond its window on top of
 /// [`PSF_WINDOW_LOSS`] (the asymptote is approached from below and above by the rings).
 const DIFFRACTION_TAIL_MARGIN: f64 = 1.5;
@@ -73,6 +78,27 @@ fn diffraction_tail(lambda_nm: f64, pupil_mm: f64, size: usize, arcmin: f64) -> 
     let lambda_mm = lambda_nm * 1e-6;
     DIFFRACTION_TAIL_MARGIN * 2.0 * lambda_mm
         / (std::f64::consts::PI.powi(2) * pupil_mm * theta_rad)
+}
+
+/// The brightest sample on a PSF window's border over its peak.
+fn border_ratio(psf: &optics::Psf) -> f64 {
+    let n = psf.size();
+    let peak = psf.data().iter().cloned().fold(0.0, f64::max);
+    let border = (0..n)
+        .flat_map(|i| {
+            [
+                psf.at(0, i),
+                psf.at(n - 1, i),
+                psf.at(i, 0),
+                psf.at(i, n - 1),
+            ]
+        })
+        .fold(0.0, f64::max);
+    if peak > 0.0 {
+        border / peak
+    } else {
+        0.0
+    }
 }
 
 /// The starting window side (odd) for a ray fan of half-width `spread_mrad`.
@@ -180,7 +206,11 @@ impl PsfCache {
                     .iter()
                     .map(|p| p.psf.energy_outside_window())
                     .fold(0.0, f64::max);
-                if lost > PSF_WINDOW_LOSS + tail && size < MAX_SIZE {
+                // A halo brighter than HALO_FLOOR of the peak must not be cut at the border
+                // (a lamp at night shows it); a ray histogram's border is only its noise.
+                let halo_cut = used == MethodUsed::Wave
+                    && psfs.iter().any(|p| border_ratio(&p.psf) > HALO_FLOOR);
+                if (lost > PSF_WINDOW_LOSS + tail || halo_cut) && size < MAX_SIZE {
                     sizes[i] = (2 * size + 1).min(MAX_SIZE);
                     continue;
                 }
