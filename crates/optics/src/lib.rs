@@ -14,6 +14,7 @@ pub mod presets;
 pub mod psf;
 pub mod pupil;
 pub mod refraction;
+pub mod starburst;
 pub mod wavefront;
 pub mod zernike;
 
