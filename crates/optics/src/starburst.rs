@@ -49,13 +49,13 @@
 //! # Sampling
 //!
 //! The Gaussian profiles have no sharp edges, so their spectrum falls off quickly: pupil
-//! samples at most [`MAX_DX_PER_SIGMA`] profile widths apart keep what aliases below 1e-3 of
-//! the streak light. The far field is sampled at an odd fraction `1 / q` of the output pixel,
-//! at most a third of it and at most the intensity Nyquist step `lambda / (2 p)`, so that each
-//! output pixel is the sum of the `q x q` fine samples centred on it. The FFT length is capped
-//! at [`MAX_FFT`]; requests that need more are refused before any allocation. Only the pupil's
-//! rows and half the window's columns are transformed (the intensity of a real aperture is
-//! centro-symmetric).
+//! samples at most [`MAX_DX_PER_SIGMA`] profile widths apart alias 4e-4 of the streak light.
+//! The far field is sampled at an odd fraction `1 / q` of the output pixel, at most a third of
+//! it and at most the intensity Nyquist step `lambda / (2 p)` (`p` the sampled extent, the
+//! pupil plus the margin's reach), so that each output pixel is the sum of the `q x q` fine
+//! samples centred on it. The FFT length is capped at [`MAX_FFT`]; requests that need more are
+//! refused before any allocation. Only the pupil's rows and half the window's columns are
+//! transformed (the intensity of a real aperture is centro-symmetric).
 //!
 //! The model's numbers (counts, widths, opacities) are modelling choices, picked to give
 //! streaks a few degrees long at 6 mm and a few percent of the light; Ritschel et al. describe
@@ -110,7 +110,8 @@ pub const MARGIN_EDGE_SIGMA_UM: f64 = 5.0;
 /// Largest FFT length (a `MAX_FFT`-point row and column transform): at 4096 the run stays
 /// near a second on two cores (`docs/starburst.md`).
 pub const MAX_FFT: usize = 4096;
-/// Pupil samples are at most this many of the narrowest profile's sigma apart.
+/// Pupil samples are at most this many of the narrowest profile's sigma apart: the Gaussian
+/// spectrum beyond the sampling's Nyquist frequency then holds 4e-4 of the light.
 pub const MAX_DX_PER_SIGMA: f64 = 1.25;
 /// Fewest fine far-field samples per output pixel and axis.
 pub const MIN_FINE_PER_PX: f64 = 3.0;
@@ -304,8 +305,12 @@ fn layout(
     }
     let size = radius_px.saturating_mul(2).saturating_add(1);
     let s = arcmin_per_px * MRAD_PER_ARCMIN;
-    // lambda / p in mrad: nm / mm = 1e-6 rad.
-    let nyquist = 0.5 * lambda_nm / pupil_mm * 1e-3;
+    // The samples reach past the pupil by the margin's departure and its soft edge.
+    let reach_mm = 0.5 * pupil_mm
+        + (structure.margin_reach_um() + EDGE_FLAT_SIGMAS * MARGIN_EDGE_SIGMA_UM) * 1e-3;
+    // The intensity's Nyquist step for that extent, lambda / (4 reach), in mrad (nm / mm =
+    // 1e-6 rad); it also makes the FFT period twice the extent, so the samples never wrap.
+    let nyquist = 0.25 * lambda_nm / reach_mm * 1e-3;
     let fine_max = nyquist.min(s / MIN_FINE_PER_PX);
     let mut q = length_for(s / fine_max).max(1);
     if q.is_multiple_of(2) {
@@ -325,10 +330,7 @@ fn layout(
         });
     }
     let dx_mm = lambda_nm * 1e-3 / (needed as f64 * fine);
-    let reach_mm = 0.5 * pupil_mm
-        + (structure.margin_reach_um() + EDGE_FLAT_SIGMAS * MARGIN_EDGE_SIGMA_UM) * 1e-3;
     let half = (reach_mm / dx_mm).ceil() as usize;
-    // fine <= lambda / (2 p) makes the period at least twice the pupil, so the samples fit.
     debug_assert!(2 * half < needed);
     Ok(Layout {
         n: needed,

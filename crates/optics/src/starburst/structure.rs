@@ -208,7 +208,11 @@ impl Aperture {
                 }
                 s
             })
-            .reduce(|| (0.0, 0.0, 0.0), |u, v| (u.0 + v.0, u.1 + v.1, u.2 + v.2));
+            .collect::<Vec<_>>()
+            // Summed in row order, not by rayon's adaptive tree, so that the kernel's bits do
+            // not depend on the thread count.
+            .iter()
+            .fold((0.0, 0.0, 0.0), |u, v| (u.0 + v.0, u.1 + v.1, u.2 + v.2));
         Aperture {
             d,
             a2: sums.0,

@@ -284,6 +284,15 @@ fn arguments_out_of_range_are_refused_by_name() {
 }
 
 #[test]
+fn a_pinhole_pupil_leaves_everything_to_the_core() {
+    // Its Airy core (3 radii = 2.3 degrees) covers the whole window.
+    let k = starburst_psf(0.05, 555.0, 2.0, 60.0, 0).unwrap();
+    assert!(k.values.iter().all(|v| *v == 0.0));
+    assert_eq!(k.fraction, 0.0);
+    assert!(k.in_core.is_finite() && k.scattered.is_finite());
+}
+
+#[test]
 fn the_widest_pupil_at_each_end_of_the_spectrum_fits_the_fft_cap() {
     for nm in [350.0, 555.0, 800.0] {
         let k = starburst_psf(10.0, nm, 1.25, 60.0, 0).unwrap();
