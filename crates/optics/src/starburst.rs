@@ -448,25 +448,42 @@ fn bin(columns: &[Vec<f64>], lay: &Layout, core_mrad: f64, norm: f64) -> (Vec<f6
     let q = lay.q;
     let h = (size * q) / 2;
     let core2 = (core_mrad / lay.fine_mrad).powi(2);
+    // One output column at a time, each fine column read in order (the FFT's columns are the
+    // image's columns), in parallel; the partial sums are added in column order so that the
+    // bits do not depend on the thread count.
+    let parts: Vec<(Vec<f64>, f64)> = (0..size)
+        .into_par_iter()
+        .map(|pc| {
+            let mut out = vec![0.0; size];
+            let mut in_core = 0.0;
+            for fc in pc * q..(pc + 1) * q {
+                // Column offset j is theta_x = -j fine, FFT column kx = -j; row offset i is
+                // theta_y = -i fine, FFT row ky = -i (stored at h + ky). For j > 0 the
+                // intensity is read at (-kx, -ky), by centro-symmetry.
+                let j = fc as i64 - h as i64;
+                let col = &columns[j.unsigned_abs() as usize];
+                let at = |fr: usize| if j <= 0 { col[2 * h - fr] } else { col[fr] };
+                let near_axis = ((j * j) as f64) < core2;
+                for fr in 0..size * q {
+                    let v = at(fr);
+                    let i = fr as i64 - h as i64;
+                    if near_axis && ((i * i + j * j) as f64) < core2 {
+                        in_core += v;
+                    } else {
+                        out[fr / q] += v;
+                    }
+                }
+            }
+            (out, in_core)
+        })
+        .collect();
     let mut values = vec![0.0; size * size];
     let mut in_core = 0.0;
-    for fr in 0..size * q {
-        // Image row offset i is theta_y = -i fine: FFT row ky = -i.
-        let i = fr as i64 - h as i64;
-        for fc in 0..size * q {
-            let j = fc as i64 - h as i64;
-            // Column offset j is theta_x = -j fine; for j > 0 use I(kx, ky) = I(-kx, -ky).
-            let v = if j <= 0 {
-                columns[(-j) as usize][(h as i64 - i) as usize]
-            } else {
-                columns[j as usize][(h as i64 + i) as usize]
-            } / norm;
-            if ((i * i + j * j) as f64) < core2 {
-                in_core += v;
-            } else {
-                values[(fr / q) * size + fc / q] += v;
-            }
+    for (pc, (col, core)) in parts.iter().enumerate() {
+        for (pr, v) in col.iter().enumerate() {
+            values[pr * size + pc] = v / norm;
         }
+        in_core += core / norm;
     }
     (values, in_core)
 }

@@ -177,6 +177,10 @@ impl Aperture {
         let extent = half as f64 * dx_mm;
         let edge_sigma = MARGIN_EDGE_SIGMA_UM * 1e-3;
         let band = structure.margin_reach_um() * 1e-3 + EDGE_FLAT_SIGMAS * edge_sigma;
+        // Inside the band both edges are exactly 1, beyond it 0: compared as r^2, so only the
+        // band's samples pay for a square root, an angle and two edge profiles.
+        let inner2 = (radius_mm - band).max(0.0).powi(2);
+        let outer2 = (radius_mm + band).powi(2);
         let mut d = vec![0.0; side * side];
         let sums = d
             .par_chunks_mut(side)
@@ -187,10 +191,11 @@ impl Aperture {
                 let mut p = vec![0.0; side];
                 for ix in 0..side {
                     let x = coord(ix);
-                    let r = x.hypot(y);
-                    if r < radius_mm - band {
+                    let r2 = x * x + y * y;
+                    if r2 < inner2 {
                         (p[ix], a[ix]) = (1.0, 1.0);
-                    } else if r < radius_mm + band {
+                    } else if r2 < outer2 {
+                        let r = r2.sqrt();
                         let edge = radius_mm + structure.margin_offset_um(y.atan2(x)) * 1e-3;
                         p[ix] = normal_cdf((radius_mm - r) / edge_sigma);
                         a[ix] = normal_cdf((edge - r) / edge_sigma);
