@@ -15,6 +15,7 @@ pub mod psf;
 pub mod pupil;
 pub mod pupil_light;
 pub mod refraction;
+pub mod starburst;
 pub mod straylight;
 pub mod wavefront;
 pub mod zernike;
