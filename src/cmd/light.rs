@@ -44,6 +44,10 @@ pub struct LightArgs {
         requires = "straylight"
     )]
     pub pigmentation: Option<f64>,
+    /// Add starbursts: the radial streaks that the lens's suture and fibres and the pupil's
+    /// irregular margin diffract around bright lights (docs/night.md has the model).
+    #[arg(long, requires = "eye")]
+    pub starburst: bool,
     /// Eyes open, for --pupil-mm auto: 1 or 2.
     #[arg(
         long,

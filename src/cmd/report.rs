@@ -46,6 +46,8 @@ pub struct EyeReport {
     pub straylight: Option<String>,
     /// The light the straylight takes from the wavefront PSF (0 without).
     pub scattered_fraction: f64,
+    /// Starburst streaks added.
+    pub starburst: bool,
     /// How the picture's light set the pupil (`--pupil-mm auto` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pupil_from_light: Option<serde_json::Value>,
@@ -96,6 +98,7 @@ impl EyeReport {
             psfs_computed: r.psfs_computed,
             straylight: o.straylight.as_ref().map(|s| s.describe()),
             scattered_fraction: o.scattered_fraction,
+            starburst: o.starburst,
             pupil_from_light: adapted.map(super::light::pupil_json),
             seconds_psf: r.seconds_psf,
             seconds_render: r.seconds_layers,

@@ -235,6 +235,7 @@ impl SimArgs {
                 edge_matting: !self.no_edge_matting,
                 keep_tilt: self.keep_tilt,
                 straylight: straylight[i],
+                starburst: self.light.starburst,
                 ..SimulateOptions::default()
             })
             .collect())
@@ -347,6 +348,7 @@ pub fn flag_error(e: SimulateError) -> anyhow::Error {
         },
         SimulateError::PupilTooLarge { .. } => anyhow!("--pupil-mm: {e}"),
         SimulateError::TooManyPlanes { .. } => anyhow!("--spacing-D: {e}"),
+        SimulateError::Starburst(_) => anyhow!("--starburst: {e}"),
         _ => anyhow!(e),
     }
 }

@@ -43,6 +43,7 @@ mod matte;
 pub mod pipeline;
 mod resample;
 pub mod simulator;
+mod starburst;
 mod straylight;
 #[cfg(test)]
 mod test_support;

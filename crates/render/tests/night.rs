@@ -259,3 +259,52 @@ fn the_psf_window_holds_everything_above_1e4_of_the_peak() {
         );
     }
 }
+
+#[test]
+fn starbursts_keep_the_light_and_streak_a_point() {
+    let render = |starburst: bool| {
+        let eye = optics::presets::preset("normal").unwrap().eye();
+        let options = SimulateOptions {
+            spectrum: Spectrum::Mono(555.0),
+            straylight: StraylightChoice::Off,
+            starburst,
+            ..SimulateOptions::default()
+        };
+        let sim = Simulator::new(&eye, &options).unwrap();
+        let side = 241;
+        let mut grey = vec![0.0f32; side * side];
+        grey[side / 2 * side + side / 2] = 1.0;
+        let image = LinearImage::new(side, side, 1.0, [grey.clone(), grey.clone(), grey]).unwrap();
+        let depth = DepthMap::uniform(side, side, 1e-3).unwrap();
+        let seen = sim.render(&image, &depth, &Silent).unwrap();
+        (seen.image.channel(1).to_vec(), side)
+    };
+    let (plain, side) = render(false);
+    let (burst, _) = render(true);
+    let sum = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>();
+    assert!(
+        (sum(&burst) / sum(&plain) - 1.0).abs() < 0.01,
+        "{} vs {}",
+        sum(&burst),
+        sum(&plain)
+    );
+    // Around a ring 40 arcmin out the streaks make the light vary with the angle.
+    let c = (side / 2) as f64;
+    let ring: Vec<f64> = burst
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| (((i % side) as f64 - c).hypot((i / side) as f64 - c) - 40.0).abs() < 0.5)
+        .map(|(_, &v)| v as f64)
+        .collect();
+    let (lo, hi) = ring
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    let plain_ring: f64 = plain
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| (((i % side) as f64 - c).hypot((i / side) as f64 - c) - 40.0).abs() < 0.5)
+        .map(|(_, &v)| v as f64)
+        .sum();
+    eprintln!("ring at 40 arcmin: min {lo:.3e} max {hi:.3e}; without starburst its sum is {plain_ring:.3e}");
+    assert!(hi > 3.0 * lo && ring.iter().sum::<f64>() > 10.0 * plain_ring);
+}

@@ -10,11 +10,12 @@
 pub mod options;
 mod psfs;
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use optics::psf::options::{MethodUsed, MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
 use optics::psf::ComputeError;
+use optics::starburst::StarburstPsf;
 use optics::Eye;
 
 pub use options::{
@@ -78,6 +79,9 @@ pub enum SimulateError {
     /// The renderer refused its input.
     #[error(transparent)]
     Render(RenderError),
+    /// The starburst kernel cannot be computed for this picture's sampling.
+    #[error("starburst: {0}")]
+    Starburst(#[from] optics::starburst::StarburstError),
     /// The caller asked the simulation to stop.
     #[error("cancelled")]
     Cancelled,
@@ -208,6 +212,8 @@ pub struct Simulator {
     resolution: Resolution,
     settings: RenderSettings,
     cache: Mutex<psfs::PsfCache>,
+    /// The starburst kernels (one per channel) of the last sampling, by its arcmin per pixel.
+    starbursts: Mutex<Option<(u64, Arc<Vec<StarburstPsf>>)>>,
 }
 
 impl std::fmt::Debug for Resolution {
@@ -234,6 +240,7 @@ impl Simulator {
             resolution,
             settings,
             cache: Mutex::new(psfs::PsfCache::default()),
+            starbursts: Mutex::new(None),
         })
     }
 
@@ -294,6 +301,32 @@ impl Simulator {
             &|done| progress.update(Phase::Psfs, done, total),
             &|| progress.cancelled(),
         )
+    }
+
+    /// The starburst kernels for `picture`'s sampling, one per channel, from the cache or
+    /// computed.
+    fn starburst_kernels(
+        &self,
+        picture: &LinearImage,
+    ) -> Result<Arc<Vec<StarburstPsf>>, SimulateError> {
+        let arcmin = picture.arcmin_per_px();
+        let mut cache = self.starbursts.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((key, k)) = cache.as_ref() {
+            if *key == arcmin.to_bits() {
+                return Ok(k.clone());
+            }
+        }
+        let o = &self.resolution.optics;
+        // The streaks need not reach beyond the picture's half-diagonal.
+        let reach = 0.5 * arcmin * (picture.width() as f64).hypot(picture.height() as f64);
+        let kernels = o
+            .channels
+            .iter()
+            .map(|c| crate::starburst::kernel(o.pupil_mm, c.wavelength_nm, arcmin, reach))
+            .collect::<Result<Vec<_>, _>>()?;
+        let kernels = Arc::new(kernels);
+        *cache = Some((arcmin.to_bits(), kernels.clone()));
+        Ok(kernels)
     }
 
     /// Refuses a depth span that needs more than [`MAX_PLANES`] planes.
@@ -410,6 +443,10 @@ impl Simulator {
         let mut image = rendered.image;
         if let Some(model) = &self.resolution.optics.straylight {
             crate::straylight::add_straylight(&mut image, image_in, model);
+        }
+        if self.resolution.optics.starburst {
+            let kernels = self.starburst_kernels(image_in)?;
+            crate::starburst::add_starburst(&mut image, &kernels);
         }
         Ok(Simulation {
             image,

@@ -89,6 +89,8 @@ pub struct SimulateOptions {
     pub wave_engine: WaveEngine,
     /// The eye's wide-angle scatter.
     pub straylight: StraylightChoice,
+    /// Add the starburst streaks of the lens's structure ([`optics::starburst`]).
+    pub starburst: bool,
 }
 
 /// Which straylight a simulation adds ([`optics::straylight`]).
@@ -117,6 +119,7 @@ impl Default for SimulateOptions {
             keep_tilt: false,
             wave_engine: WaveEngine::Nyquist,
             straylight: StraylightChoice::Eye,
+            starburst: false,
         }
     }
 }
@@ -162,6 +165,8 @@ pub struct Optics {
     pub straylight: Option<Straylight>,
     /// The fraction of light the straylight takes from the wavefront PSF's core (0 without).
     pub scattered_fraction: f64,
+    /// Starburst streaks added.
+    pub starburst: bool,
 }
 
 /// The options checked against an eye: the public [`Optics`] and what the PSF engines need.
@@ -273,6 +278,7 @@ impl SimulateOptions {
             edge_matting: self.edge_matting,
             straylight,
             scattered_fraction: straylight.map_or(0.0, |s| s.scattered_fraction()),
+            starburst: self.starburst,
         };
         Ok(Resolution {
             optics,
