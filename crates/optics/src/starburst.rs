@@ -68,7 +68,7 @@ use rustfft::FftPlanner;
 
 use crate::psf::chromatic::RGB_WAVELENGTHS_NM;
 use crate::psf::options::MRAD_PER_ARCMIN;
-use crate::psf::smooth::{length_for, next_smooth};
+use crate::psf::smooth::length_for;
 
 pub mod structure;
 use structure::Aperture;
@@ -321,7 +321,7 @@ fn layout(
     // n dx = lambda / fine: nm / mrad = 1e-3 mm.
     let for_sampling = length_for(lambda_nm * 1e-3 / (fine * dx_max_mm));
     let for_window = size.saturating_add(2).saturating_mul(q);
-    let needed = next_smooth(for_sampling.max(for_window)).unwrap_or(usize::MAX);
+    let needed = next_fast_len(for_sampling.max(for_window)).unwrap_or(usize::MAX);
     if needed > MAX_FFT {
         return Err(if for_window >= for_sampling {
             too_large("max_radius_arcmin", max_radius_arcmin, needed)
@@ -340,6 +340,33 @@ fn layout(
         dx_mm,
         half,
     })
+}
+
+/// Smallest `2^a 3^b >= n` with `a >= 1`, or `None` when none fits in a `usize`. The
+/// odd 7-smooth lengths `next_smooth` may pick run twice as slowly in rustfft (2205 points:
+/// 52 to 70 us, 2304: 34 us), and an even length halves the real row transforms; these
+/// lengths lie at most 12.5 % apart above 2048.
+fn next_fast_len(n: usize) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    let mut p3: usize = 1;
+    loop {
+        let Some(mut k) = p3.checked_mul(2) else {
+            return best;
+        };
+        while k < n {
+            match k.checked_mul(2) {
+                Some(next) => k = next,
+                None => break,
+            }
+        }
+        if k >= n && best.is_none_or(|b| k < b) {
+            best = Some(k);
+        }
+        match p3.checked_mul(3) {
+            Some(next) if next / 3 < n => p3 = next,
+            _ => return best,
+        }
+    }
 }
 
 /// The starburst with the light inside `core_airy_radii` Airy radii left to the core (0 keeps

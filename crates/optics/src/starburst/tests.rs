@@ -284,6 +284,25 @@ fn arguments_out_of_range_are_refused_by_name() {
 }
 
 #[test]
+fn fft_lengths_are_even_and_3_smooth() {
+    assert_eq!(next_fast_len(2198), Some(2304));
+    assert_eq!(next_fast_len(2304), Some(2304));
+    assert_eq!(next_fast_len(1), Some(2));
+    assert_eq!(next_fast_len(4097), Some(4374));
+    assert_eq!(next_fast_len(usize::MAX), None);
+    let n = (1 << 62) + 1;
+    let mut k = next_fast_len(n).unwrap();
+    assert!(k >= n && k.is_multiple_of(2));
+    while k.is_multiple_of(2) {
+        k /= 2;
+    }
+    while k.is_multiple_of(3) {
+        k /= 3;
+    }
+    assert_eq!(k, 1);
+}
+
+#[test]
 fn a_pinhole_pupil_leaves_everything_to_the_core() {
     // Its Airy core (3 radii = 2.3 degrees) covers the whole window.
     let k = starburst_psf(0.05, 555.0, 2.0, 60.0, 0).unwrap();
