@@ -42,7 +42,7 @@
 //! set by the line width over the wavelength, so it does not change with the pupil and grows
 //! in proportion to the wavelength. The streaks' share of the light changes little with the
 //! pupil: radial lines cover a smaller share of a larger disc, but a larger disc uncovers more
-//! fibre starts (2.4 % at 4 mm, 2.2 % at 6 mm for seed 3). Scaling the widths with the pupil
+//! fibre starts (2.2 % of the light at 3 and 4 mm, 2.1 % at 6 mm, 1.8 % at 8 mm, seed 0). Scaling the widths with the pupil
 //! instead would shorten the streaks as the pupil dilates, which no optics of a fixed lens
 //! does.
 //!

@@ -344,4 +344,23 @@ fn starburst_figures() {
         rms_radius_arcmin(&k)
     );
     assert!(k.values.iter().all(|v| v.is_finite() && *v >= 0.0));
+    for k in starburst_rgb(6.0, 1.25, 120.0, 0).unwrap() {
+        println!(
+            "{} nm: in kernel {:.4}, outside window {:.5}, streak RMS radius {:.1} arcmin",
+            k.wavelength_nm,
+            k.fraction,
+            k.outside_window(),
+            rms_radius_arcmin(&k)
+        );
+    }
+    for p in [3.0, 4.0, 8.0] {
+        let k = starburst_psf(p, 555.0, 1.25, 120.0, 0).unwrap();
+        println!(
+            "{p} mm: scattered {:.4}, in kernel {:.4}, in core {:.5}, streak RMS radius {:.1} arcmin",
+            k.scattered,
+            k.fraction,
+            k.in_core,
+            rms_radius_arcmin(&k)
+        );
+    }
 }
