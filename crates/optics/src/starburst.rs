@@ -42,9 +42,9 @@
 //! set by the line width over the wavelength, so it does not change with the pupil and grows
 //! in proportion to the wavelength. The streaks' share of the light changes little with the
 //! pupil: radial lines cover a smaller share of a larger disc, but a larger disc uncovers more
-//! fibre starts (2.2 % of the light at 3 and 4 mm, 2.1 % at 6 mm, 1.8 % at 8 mm, seed 0). Scaling the widths with the pupil
-//! instead would shorten the streaks as the pupil dilates, which no optics of a fixed lens
-//! does.
+//! fibre starts (2.2 % of the light at 3 and 4 mm, 2.1 % at 6 mm, 1.8 % at 8 mm, seed 0).
+//! Scaling the widths with the pupil instead would shorten the streaks as the pupil dilates,
+//! which no optics of a fixed lens does.
 //!
 //! # Sampling
 //!
@@ -74,13 +74,13 @@ pub mod structure;
 use structure::Aperture;
 pub use structure::{LensStructure, Line};
 
-/// Lens fibres drawn. Modelling choice: the lens has thousands of fibres, but only the few
-/// whose walls are irregular enough to diffract visibly matter; 120 gives a dense star of thin
-/// spokes and, with [`FIBRE_OPACITY`], about 2 % of the light at a 6 mm pupil.
+/// Lens fibres drawn. Modelling choice: Ritschel et al. draw "many" radial fibres without a
+/// number; 120 gives a dense star of distinct thin spokes and, with [`FIBRE_OPACITY`], about
+/// 2 % of the light at a 6 mm pupil.
 pub const FIBRE_COUNT: usize = 120;
 /// Standard deviation of a fibre's Gaussian opacity profile across it (um): a full width at
 /// half maximum of 11.8 um, about the width of a lens fibre (modelling choice). It sets the
-/// streak length: intensity `exp(-(2 pi sigma theta / lambda)^2)`, down to 1 % at 2.1 degrees
+/// streak length: intensity `exp(-(2 pi sigma theta / lambda)^2)`, down to 1 % at 2.2 degrees
 /// at 555 nm.
 pub const FIBRE_SIGMA_UM: f64 = 5.0;
 /// Peak opacity (one minus the amplitude transmission) on a fibre's axis (modelling choice).
@@ -101,7 +101,7 @@ pub const SUTURE_OPACITY: f64 = 0.8;
 /// RMS departure of the iris edge from the circle (um; modelling choice).
 pub const MARGIN_RMS_UM: f64 = 8.0;
 /// Angular harmonics of the margin's departure, lowest and highest; amplitude `1 / m`, random
-/// phases (modelling choice: ripples tens to hundreds of um long along the edge).
+/// phases (modelling choice: ripples 0.3 to 3 mm long along the edge of a 6 mm pupil).
 pub const MARGIN_HARMONICS: (usize, usize) = (6, 60);
 /// Standard deviation of the blur of the iris edge (um), for the nominal and the real edge
 /// alike, so that their difference has no hard edge to alias.
@@ -122,6 +122,9 @@ pub const CORE_AIRY_RADII: f64 = 3.0;
 pub const PUPIL_RANGE_MM: (f64, f64) = (0.0, 10.0);
 /// Wavelengths accepted (nm).
 pub const WAVELENGTH_RANGE_NM: (f64, f64) = (350.0, 800.0);
+/// Widest line profile accepted in a custom structure (um, sigma): a millimetre-wide line is
+/// no thin structure, and its streak would sit inside the core.
+pub const MAX_SIGMA_UM: f64 = 1000.0;
 /// Largest output pixel accepted (arcmin).
 pub const MAX_ARCMIN_PER_PX: f64 = 60.0;
 /// A profile is evaluated out to this many sigma; beyond, its opacity (below 4e-6 of the
@@ -240,7 +243,8 @@ pub fn starburst_rgb(
     Ok([one(r)?, one(g)?, one(b)?])
 }
 
-/// The starburst of a given structure (see [`starburst_psf`]).
+/// The starburst of a given structure (see [`starburst_psf`]); its lines are checked first:
+/// finite angle, `start_mm <= end_mm`, sigma in `(0, MAX_SIGMA_UM]`, opacity in `[0, 1]`.
 pub fn starburst_psf_of(
     structure: &LensStructure,
     pupil_mm: f64,
@@ -248,6 +252,25 @@ pub fn starburst_psf_of(
     arcmin_per_px: f64,
     max_radius_arcmin: f64,
 ) -> Result<StarburstPsf, StarburstError> {
+    for line in &structure.lines {
+        let bad = |field, value, range: &str| {
+            Err(StarburstError::OutOfRange {
+                field,
+                value,
+                range: range.to_string(),
+            })
+        };
+        if !line.angle_rad.is_finite() {
+            return bad("line.angle_rad", line.angle_rad, "finite");
+        }
+        if line.start_mm.is_nan() || line.end_mm.is_nan() || line.start_mm > line.end_mm {
+            return bad("line.start_mm", line.start_mm, "at most line.end_mm");
+        }
+        check("line.sigma_um", line.sigma_um, 0.0, MAX_SIGMA_UM)?;
+        if !(0.0..=1.0).contains(&line.opacity) {
+            return bad("line.opacity", line.opacity, "[0, 1]");
+        }
+    }
     compute(
         structure,
         pupil_mm,
@@ -258,6 +281,7 @@ pub fn starburst_psf_of(
     )
 }
 
+/// `value` if finite and in `(lo, hi]`, else the argument named with its range.
 fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<f64, StarburstError> {
     if value.is_finite() && value > lo && value <= hi {
         Ok(value)
@@ -323,8 +347,12 @@ fn layout(
     let for_window = size.saturating_add(2).saturating_mul(q);
     let needed = next_fast_len(for_sampling.max(for_window)).unwrap_or(usize::MAX);
     if needed > MAX_FFT {
+        let sigma = structure.min_sigma_um();
         return Err(if for_window >= for_sampling {
             too_large("max_radius_arcmin", max_radius_arcmin, needed)
+        } else if sigma < MARGIN_EDGE_SIGMA_UM {
+            // A custom line narrower than the model's asked for the fine pupil samples.
+            too_large("line.sigma_um", sigma, needed)
         } else {
             too_large("arcmin_per_px", arcmin_per_px, needed)
         });

@@ -269,6 +269,57 @@ fn arguments_out_of_range_are_refused_by_name() {
         ),
         "{e}"
     );
+    // A custom structure's lines are checked, and a line too thin to sample is named.
+    let custom =
+        |l: Line| starburst_psf_of(&LensStructure::from_lines(vec![l]), 3.0, 555.0, 2.0, 60.0);
+    for (l, name) in [
+        (
+            Line {
+                sigma_um: 0.0,
+                ..line(0.0, 0.5)
+            },
+            "line.sigma_um",
+        ),
+        (
+            Line {
+                opacity: 1.5,
+                ..line(0.0, 0.5)
+            },
+            "line.opacity",
+        ),
+        (
+            Line {
+                angle_rad: f64::NAN,
+                ..line(0.0, 0.5)
+            },
+            "line.angle_rad",
+        ),
+        (
+            Line {
+                start_mm: 2.0,
+                end_mm: 1.0,
+                ..line(0.0, 0.5)
+            },
+            "line.start_mm",
+        ),
+    ] {
+        assert_eq!(field_of(custom(l)).0, name);
+    }
+    let e = custom(Line {
+        sigma_um: 0.1,
+        ..line(0.0, 0.5)
+    })
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            StarburstError::TooLarge {
+                field: "line.sigma_um",
+                ..
+            }
+        ),
+        "{e}"
+    );
     // A radius beyond counting saturates instead of wrapping.
     let e = starburst_psf(6.0, 555.0, 1.25, 1e300, 0).unwrap_err();
     assert!(
