@@ -269,6 +269,57 @@ fn arguments_out_of_range_are_refused_by_name() {
         ),
         "{e}"
     );
+    // A custom structure's lines are checked, and a line too thin to sample is named.
+    let custom =
+        |l: Line| starburst_psf_of(&LensStructure::from_lines(vec![l]), 3.0, 555.0, 2.0, 60.0);
+    for (l, name) in [
+        (
+            Line {
+                sigma_um: 0.0,
+                ..line(0.0, 0.5)
+            },
+            "line.sigma_um",
+        ),
+        (
+            Line {
+                opacity: 1.5,
+                ..line(0.0, 0.5)
+            },
+            "line.opacity",
+        ),
+        (
+            Line {
+                angle_rad: f64::NAN,
+                ..line(0.0, 0.5)
+            },
+            "line.angle_rad",
+        ),
+        (
+            Line {
+                start_mm: 2.0,
+                end_mm: 1.0,
+                ..line(0.0, 0.5)
+            },
+            "line.start_mm",
+        ),
+    ] {
+        assert_eq!(field_of(custom(l)).0, name);
+    }
+    let e = custom(Line {
+        sigma_um: 0.1,
+        ..line(0.0, 0.5)
+    })
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            StarburstError::TooLarge {
+                field: "line.sigma_um",
+                ..
+            }
+        ),
+        "{e}"
+    );
     // A radius beyond counting saturates instead of wrapping.
     let e = starburst_psf(6.0, 555.0, 1.25, 1e300, 0).unwrap_err();
     assert!(
@@ -281,6 +332,25 @@ fn arguments_out_of_range_are_refused_by_name() {
         ),
         "{e}"
     );
+}
+
+#[test]
+fn fft_lengths_are_even_and_3_smooth() {
+    assert_eq!(next_fast_len(2198), Some(2304));
+    assert_eq!(next_fast_len(2304), Some(2304));
+    assert_eq!(next_fast_len(1), Some(2));
+    assert_eq!(next_fast_len(4097), Some(4374));
+    assert_eq!(next_fast_len(usize::MAX), None);
+    let n = (1 << 62) + 1;
+    let mut k = next_fast_len(n).unwrap();
+    assert!(k >= n && k.is_multiple_of(2));
+    while k.is_multiple_of(2) {
+        k /= 2;
+    }
+    while k.is_multiple_of(3) {
+        k /= 3;
+    }
+    assert_eq!(k, 1);
 }
 
 #[test]
@@ -325,4 +395,23 @@ fn starburst_figures() {
         rms_radius_arcmin(&k)
     );
     assert!(k.values.iter().all(|v| v.is_finite() && *v >= 0.0));
+    for k in starburst_rgb(6.0, 1.25, 120.0, 0).unwrap() {
+        println!(
+            "{} nm: in kernel {:.4}, outside window {:.5}, streak RMS radius {:.1} arcmin",
+            k.wavelength_nm,
+            k.fraction,
+            k.outside_window(),
+            rms_radius_arcmin(&k)
+        );
+    }
+    for p in [3.0, 4.0, 8.0] {
+        let k = starburst_psf(p, 555.0, 1.25, 120.0, 0).unwrap();
+        println!(
+            "{p} mm: scattered {:.4}, in kernel {:.4}, in core {:.5}, streak RMS radius {:.1} arcmin",
+            k.scattered,
+            k.fraction,
+            k.in_core,
+            rms_radius_arcmin(&k)
+        );
+    }
 }
