@@ -1,10 +1,13 @@
-//! What straylight costs: `cargo bench -p vsi-render --bench night`
+//! What straylight and starbursts cost: `cargo bench -p vsi-render --bench night`
 //! (`VSI_BENCH_SIZE=1920x1080` is the default; `VSI_BENCH_EYES=keratoconus` for others).
 //!
-//! The ground-plane scene in colour, rendered by one simulator without straylight and one
-//! with the CIE straylight of a 70-year-old, each twice: the first render pays for the PSFs,
-//! the second only for the layers (and the straylight). The baseline is the render without,
-//! in the same run; the bound is 1.3x.
+//! The ground-plane scene in colour through one simulator without either, one with the CIE
+//! straylight of a 70-year-old and one with starbursts, each rendering twice: the first
+//! render pays for the PSFs, the second only for the layers and the additions. Two ratios:
+//! the whole render against the render without, in the same run (sensitive to the machine's
+//! load between the runs), and, within each render, its layers plus the addition against its
+//! layers alone (the addition's own cost, insensitive to load that changes between renders).
+//! The bound for straylight is 1.3x.
 
 #[path = "scene.rs"]
 mod scene;
@@ -23,39 +26,40 @@ fn main() {
         "ground plane {w} x {h}, {:.3} arcmin/px, colour; straylight: CIE, age 70, pigmentation 0.5",
         img.arcmin_per_px()
     );
-    println!("| eye | render | without | with | of which straylight | ratio |");
-    println!("|---|---|---|---|---|---|");
+    println!("| eye | addition | render | time | against no addition | addition | (layers + addition) / layers |");
+    println!("|---|---|---|---|---|---|---|");
     let model = Straylight::cie(70.0, 0.5).unwrap();
     for name in &eyes {
         let eye = optics::presets::preset(name).unwrap().eye();
-        let mut times = Vec::new();
-        for straylight in [StraylightChoice::Off, StraylightChoice::Model(model)] {
+        let mut base = [0.0; 2];
+        for (what, straylight, starburst) in [
+            ("none", StraylightChoice::Off, false),
+            ("straylight", StraylightChoice::Model(model), false),
+            ("starburst", StraylightChoice::Off, true),
+        ] {
             let sim = Simulator::new(
                 &eye,
                 &SimulateOptions {
                     straylight,
+                    starburst,
                     ..SimulateOptions::default()
                 },
             )
             .unwrap();
-            let mut t = Vec::new();
-            for _ in 0..2 {
+            for (k, pass) in ["first (PSFs + layers)", "again (layers)"].iter().enumerate() {
                 let start = Instant::now();
                 let r = sim.render(&img, &depth, &Silent).unwrap();
-                t.push((start.elapsed().as_secs_f64(), r.seconds_straylight));
+                let total = start.elapsed().as_secs_f64();
+                let added = r.seconds_straylight + r.seconds_starburst;
+                if what == "none" {
+                    base[k] = total;
+                }
+                println!(
+                    "| {name} | {what} | {pass} | {total:.2} s | {:.3} | {added:.3} s | {:.3} |",
+                    total / base[k],
+                    (r.seconds_layers + added) / r.seconds_layers
+                );
             }
-            times.push(t);
-        }
-        for (k, what) in ["first (PSFs + layers)", "again (layers)"]
-            .iter()
-            .enumerate()
-        {
-            let (without, _) = times[0][k];
-            let (with, stray) = times[1][k];
-            println!(
-                "| {name} | {what} | {without:.2} s | {with:.2} s | {stray:.3} s | {:.3} |",
-                with / without
-            );
         }
     }
 }

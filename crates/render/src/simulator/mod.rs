@@ -174,6 +174,8 @@ pub struct Simulation {
     pub seconds_layers: f64,
     /// Seconds spent adding straylight (0 without).
     pub seconds_straylight: f64,
+    /// Seconds spent adding starbursts, their kernels included (0 without).
+    pub seconds_starburst: f64,
 }
 
 impl Simulation {
@@ -444,6 +446,8 @@ impl Simulator {
         if let Some(model) = &self.resolution.optics.straylight {
             crate::straylight::add_straylight(&mut image, image_in, model);
         }
+        let seconds_straylight = start.elapsed().as_secs_f64();
+        let start = Instant::now();
         if self.resolution.optics.starburst {
             let kernels = self.starburst_kernels(image_in)?;
             crate::starburst::add_starburst(&mut image, &kernels);
@@ -467,7 +471,8 @@ impl Simulator {
             planes_d,
             seconds_psf,
             seconds_layers,
-            seconds_straylight: start.elapsed().as_secs_f64(),
+            seconds_straylight,
+            seconds_starburst: start.elapsed().as_secs_f64(),
         })
     }
 }
