@@ -22,8 +22,10 @@
 //! 3. otherwise `None`, and the caller must be told the angle. `.npy` arrays carry no
 //!    metadata, so they always give `None`.
 //!
-//! Writing: PNG is sRGB-encoded 8- or 16-bit with `tEXt` chunks (and an sRGB chunk); EXR
-//! (written with the `exr` crate, RGB `f32`) and NPY are linear `f32`. The arcmin per pixel in
+//! Writing: PNG is sRGB-encoded 8- or 16-bit with `tEXt` chunks (and an sRGB chunk), after
+//! [`ImageMeta::display`] has brought linear light into the display's range (clip at 1 by
+//! default; [`crate::tonemap`]); EXR (written with the `exr` crate, RGB `f32`) and NPY are
+//! linear `f32`, untouched by the display map. The arcmin per pixel in
 //! [`ImageMeta`] goes into a PNG `tEXt` chunk as shortest round-trip decimal text, or an EXR
 //! `double` attribute, so that reading it back gives the same `f64`; NPY has no room for it.
 //! Other text goes to PNG only. Every write goes through a temporary file.
@@ -31,12 +33,13 @@
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use raster::{linear_to_srgb, srgb_to_linear, AngularSize};
+use raster::{srgb_to_linear, AngularSize};
 use rayon::prelude::*;
 
 use crate::atomic::{write_bytes_atomic, WriteError};
 use crate::image_meta::{check_arcmin, read_angular};
 use crate::npy::{encode_npy_f32, parse_npy, NpyDtype};
+use crate::tonemap::DisplayMap;
 
 pub use crate::image_meta::ARCMIN_PER_PX_KEY;
 
@@ -115,7 +118,7 @@ pub struct DecodedImage {
     pub angular: Option<AngularSize>,
 }
 
-/// What is recorded in an image file besides the pixels.
+/// What is recorded in an image file besides the pixels, and how a PNG shows them.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ImageMeta {
     /// The angle one pixel subtends, arcmin, so that a later read knows the picture's size
@@ -123,6 +126,10 @@ pub struct ImageMeta {
     pub arcmin_per_px: Option<f64>,
     /// PNG `tEXt` chunks (keyword, text); not written to EXR or NPY.
     pub text: Vec<(String, String)>,
+    /// How a PNG maps linear light to its 0..1 range before sRGB encoding, recorded in its
+    /// text when not the default ([`DisplayMap::png_text`]). EXR and NPY ignore it: they
+    /// stay linear.
+    pub display: DisplayMap,
 }
 
 pub(crate) fn format_err(path: &Path, what: impl Into<String>) -> ImageFileError {
@@ -430,9 +437,16 @@ const LATIN1_END: u32 = 0x100;
 /// larger, which the user pays for once on disk and never in waiting.
 pub(crate) const PNG_COMPRESSION: png::Compression = png::Compression::Fast;
 
-/// The interleaved sRGB samples of a PNG's image data (big-endian at 16 bits), row-major.
-/// Rows are converted in parallel: the transfer function's `powf` is most of the cost.
-pub(crate) fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<u8> {
+/// The interleaved sRGB samples of a PNG's image data (big-endian at 16 bits), row-major,
+/// each value mapped to the display by `display` first. Rows are converted in parallel: the
+/// transfer function's `powf` is most of the cost.
+pub(crate) fn srgb_samples(
+    width: usize,
+    channels: &[Vec<f32>; 3],
+    depth: PngDepth,
+    display: &DisplayMap,
+) -> Vec<u8> {
+    let curve = display.curve();
     let bytes_per_sample = match depth {
         PngDepth::Eight => 1,
         PngDepth::Sixteen => 2,
@@ -447,7 +461,7 @@ pub(crate) fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDep
             let px = out.chunks_exact_mut(3 * bytes_per_sample);
             for (i, px) in (start..start + width).zip(px) {
                 for (c, sample) in px.chunks_exact_mut(bytes_per_sample).enumerate() {
-                    let e = linear_to_srgb(channels[c][i]);
+                    let e = curve.srgb(channels[c][i]);
                     match depth {
                         PngDepth::Eight => sample[0] = (e * u8::MAX as f32).round() as u8,
                         PngDepth::Sixteen => sample
@@ -490,36 +504,41 @@ pub(crate) fn png_encoder<W: std::io::Write>(
     Ok(enc)
 }
 
-/// The text chunks a PNG of `meta` holds: its text, and the arcmin per pixel under
-/// [`ARCMIN_PER_PX_KEY`]. The field wins over a chunk of the same keyword in `text`, so a
-/// file never holds two answers.
+/// The text chunks a PNG of `meta` holds: its text, the arcmin per pixel under
+/// [`ARCMIN_PER_PX_KEY`], and the display map unless it is the default. The fields win over
+/// chunks of the same keywords in `text`, so a file never holds two answers.
 pub(crate) fn png_text(meta: &ImageMeta) -> Vec<(String, String)> {
+    let display = meta.display.png_text();
     let mut text: Vec<(String, String)> = meta
         .text
         .iter()
         .filter(|(k, _)| meta.arcmin_per_px.is_none() || k != ARCMIN_PER_PX_KEY)
+        .filter(|(k, _)| !display.iter().any(|(d, _)| d == k))
         .cloned()
         .collect();
     if let Some(a) = meta.arcmin_per_px {
         // `Display` for f64 is the shortest text that parses back to the same value.
         text.push((ARCMIN_PER_PX_KEY.to_string(), a.to_string()));
     }
+    text.extend(display);
     text
 }
 
-/// Encodes planar linear RGB as an sRGB PNG with the given text chunks (keyword, text).
+/// Encodes planar linear RGB as an sRGB PNG with the given text chunks (keyword, text), each
+/// value mapped to the display by `display` first.
 pub fn encode_png(
     width: usize,
     height: usize,
     channels: &[Vec<f32>; 3],
     depth: PngDepth,
+    display: &DisplayMap,
     text: &[(String, String)],
 ) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
     {
         let enc = png_encoder(&mut bytes, width, height, depth, text)?;
         let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        let data = srgb_samples(width, channels, depth);
+        let data = srgb_samples(width, channels, depth, display);
         writer.write_image_data(&data).map_err(|e| e.to_string())?;
         writer.finish().map_err(|e| e.to_string())?;
     }
@@ -527,7 +546,8 @@ pub fn encode_png(
 }
 
 /// Writes planar linear RGB to `path` as PNG (sRGB, `depth`, text chunks), EXR or NPY (linear
-/// f32), chosen by the extension. The same as [`write_image_with`] with no angular size.
+/// f32), chosen by the extension. The same as [`write_image_with`] with no angular size and
+/// the default display map (clip at 1).
 pub fn write_image(
     path: &Path,
     width: usize,
@@ -539,6 +559,7 @@ pub fn write_image(
     let meta = ImageMeta {
         arcmin_per_px: None,
         text: text.to_vec(),
+        display: DisplayMap::default(),
     };
     write_image_with(path, width, height, channels, depth, &meta)
 }
@@ -575,8 +596,15 @@ pub fn encode_image(
         check_arcmin(path, a)?;
     }
     Ok(match kind {
-        OutputKind::Png => encode_png(width, height, channels, depth, &png_text(meta))
-            .map_err(|e| format_err(path, e))?,
+        OutputKind::Png => encode_png(
+            width,
+            height,
+            channels,
+            depth,
+            &meta.display,
+            &png_text(meta),
+        )
+        .map_err(|e| format_err(path, e))?,
         OutputKind::Npy => {
             let mut interleaved = vec![0.0f32; 3 * width * height];
             interleaved

@@ -66,6 +66,7 @@ fn with_arcmin(a: f64) -> ImageMeta {
     ImageMeta {
         arcmin_per_px: Some(a),
         text: vec![("vsi:eye".into(), "normal".into())],
+        ..ImageMeta::default()
     }
 }
 
@@ -123,6 +124,7 @@ fn the_arcmin_field_replaces_a_text_chunk_of_the_same_keyword() {
     let meta = ImageMeta {
         arcmin_per_px: Some(2.0),
         text: vec![(ARCMIN_PER_PX_KEY.into(), "9".into())],
+        ..ImageMeta::default()
     };
     write_image_with(&p, 2, 2, &ramp(2, 2), PngDepth::Eight, &meta).unwrap();
     let bytes = std::fs::read(&p).unwrap();
@@ -131,6 +133,62 @@ fn the_arcmin_field_replaces_a_text_chunk_of_the_same_keyword() {
     assert_eq!(
         read_image(&p).unwrap().angular,
         Some(AngularSize::ArcminPerPx(2.0))
+    );
+}
+
+#[test]
+fn a_display_map_shapes_png_only_and_is_recorded_in_its_text() {
+    use crate::tonemap::{DisplayMap, Tonemap, EXPOSURE_KEY, TONEMAP_KEY};
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (5, 3);
+    let mut ch = ramp(w, h);
+    ch[1][4] = 40.0; // far above white
+    let display = DisplayMap::new(Tonemap::Filmic, 1.5).unwrap();
+    let meta = ImageMeta {
+        display,
+        ..ImageMeta::default()
+    };
+    let p = dir.path().join("a.png");
+    write_image_with(&p, w, h, &ch, PngDepth::Sixteen, &meta).unwrap();
+    let png = image::open(&p).unwrap().to_rgb16();
+    let curve = display.curve();
+    for (i, px) in png.pixels().enumerate() {
+        let want = [0, 1, 2].map(|c| (curve.srgb(ch[c][i]) * u16::MAX as f32).round() as u16);
+        assert_eq!(px.0, want, "pixel {i}");
+    }
+    let reader = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&p).unwrap()))
+        .read_info()
+        .unwrap();
+    let text: Vec<(String, String)> = reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .map(|t| (t.keyword.clone(), t.text.clone()))
+        .collect();
+    assert!(
+        text.contains(&(TONEMAP_KEY.into(), "filmic".into())),
+        "{text:?}"
+    );
+    assert!(
+        text.contains(&(EXPOSURE_KEY.into(), "1.5".into())),
+        "{text:?}"
+    );
+    // EXR and NPY stay linear: the map neither changes nor is recorded with them.
+    for name in ["a.exr", "a.npy"] {
+        let p = dir.path().join(name);
+        write_image_with(&p, w, h, &ch, PngDepth::Eight, &meta).unwrap();
+        assert_eq!(read_image(&p).unwrap().channels, ch, "{name}");
+    }
+    // The default map writes the bytes it always did: no text, values clipped.
+    let plain = dir.path().join("plain.png");
+    write_image(&plain, w, h, &ch, PngDepth::Eight, &[]).unwrap();
+    let bytes = std::fs::read(&plain).unwrap();
+    assert!(!bytes
+        .windows(TONEMAP_KEY.len())
+        .any(|s| s == TONEMAP_KEY.as_bytes()));
+    assert_eq!(
+        image::open(&plain).unwrap().to_rgb8().get_pixel(4, 0).0[1],
+        255
     );
 }
 

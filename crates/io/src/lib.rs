@@ -1,4 +1,5 @@
-//! File formats for vsi: eye files, images, depth maps and PSF arrays.
+//! File formats for vsi: eye files, images, depth maps and PSF arrays, and how linear light is
+//! shown on an 8- or 16-bit display ([`tonemap`]).
 //!
 //! Every reader names the file, the field and the value it refuses; every writer writes to a
 //! temporary file and renames it, so a failure never leaves a half-written output.
@@ -17,6 +18,7 @@ pub mod npy;
 pub mod psf_file;
 pub mod slopes;
 mod suggest;
+pub mod tonemap;
 pub mod video;
 mod zernike_terms;
 

@@ -1,5 +1,6 @@
 //! Animated PNG output, with the `png` crate's animation support: sRGB 8- or 16-bit frames
-//! exactly as [`crate::image_file::encode_png`] writes a picture.
+//! exactly as [`crate::image_file::encode_png`] writes a picture (with the frame's display
+//! map).
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -113,7 +114,7 @@ impl ApngSink {
             let writer = enc.write_header().map_err(|e| self.png_err(frame, e))?;
             self.writer = Some(writer);
         }
-        let data = srgb_samples(self.width, channels, self.depth);
+        let data = srgb_samples(self.width, channels, self.depth, &meta.display);
         let result = match self.writer.as_mut() {
             Some(writer) => writer.write_image_data(&data),
             None => Ok(()),

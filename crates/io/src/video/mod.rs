@@ -11,6 +11,10 @@
 //! lines up and BT.601 below, as players assume) and then decodes each channel as an 8-bit
 //! sRGB code, exactly as [`read_image`](crate::image_file::read_image) decodes an 8-bit PNG.
 //!
+//! Every MP4, APNG and PNG-sequence frame is first brought into the display's range by
+//! [`EncodeSettings::display`] ([`crate::tonemap`]: clip at 1 by default), the same map for
+//! every frame; EXR and NPY sequences stay linear.
+//!
 //! # Size
 //! 4:2:0 needs an even width and height. An odd size is padded by repeating the last column
 //! and/or row; the MP4's track (`tkhd`, `avc1`) records the true size, [`Mp4Reader`] crops to
@@ -42,6 +46,7 @@ use std::path::{Path, PathBuf};
 
 use crate::atomic::WriteError;
 use crate::image_file::{ImageFileError, OutputKind, PngDepth};
+use crate::tonemap::DisplayMap;
 
 mod apng;
 mod mp4_read;
@@ -279,6 +284,10 @@ pub struct EncodeSettings {
     pub bitrate_bps: Option<u32>,
     /// Sample depth of APNG and PNG-sequence frames.
     pub png_depth: PngDepth,
+    /// How MP4, APNG and PNG-sequence frames map linear light to the display (it replaces the
+    /// `display` of the frames' [`ImageMeta`](crate::image_file::ImageMeta)); EXR and NPY
+    /// frames stay linear.
+    pub display: DisplayMap,
 }
 
 /// The default MP4 bit rate for frames of `width` x `height` at `fps`:

@@ -14,6 +14,7 @@ use openh264::{OpenH264API, Timestamp};
 use super::yuv::{rate_fraction, rgb_to_yuv420};
 use super::{default_bitrate, EncodeSettings, VideoError, DEFAULT_MAX_QP, KEYFRAME_SECONDS};
 use crate::atomic::write_atomic;
+use crate::tonemap::DisplayMap;
 
 /// openh264 encodes at most 3840 pixels along the long side ...
 const ENCODER_MAX_LONG: usize = 3840;
@@ -172,14 +173,20 @@ impl Mp4Sink {
         (self.coded != (self.width, self.height)).then_some(self.coded)
     }
 
-    /// Encodes frame number `frame` (push order, from 0), checked for size by the caller.
-    pub(crate) fn push(&mut self, frame: u64, channels: &[Vec<f32>; 3]) -> Result<(), VideoError> {
+    /// Encodes frame number `frame` (push order, from 0), checked for size by the caller, its
+    /// values mapped to the display by `display`.
+    pub(crate) fn push(
+        &mut self,
+        frame: u64,
+        channels: &[Vec<f32>; 3],
+        display: &DisplayMap,
+    ) -> Result<(), VideoError> {
         let frame_err = |what: String| VideoError::Frame {
             path: self.path.clone(),
             frame,
             what,
         };
-        let yuv = rgb_to_yuv420(self.width, self.height, channels, self.coded);
+        let yuv = rgb_to_yuv420(self.width, self.height, channels, self.coded, display);
         let millis = (frame as f64 * 1000.0 / self.fps).round() as u64;
         let stream = self
             .encoder

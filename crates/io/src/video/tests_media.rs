@@ -38,6 +38,7 @@ fn settings(fps: f64) -> EncodeSettings {
         fps,
         bitrate_bps: None,
         png_depth: PngDepth::Eight,
+        display: Default::default(),
     }
 }
 
@@ -293,6 +294,7 @@ fn an_apng_holds_every_frame_with_its_delay_and_exact_pixels() {
     let meta = ImageMeta {
         arcmin_per_px: Some(0.5),
         text: vec![],
+        ..ImageMeta::default()
     };
     let mut writer = VideoWriter::create(&out, w, h, 3, &settings(12.5)).unwrap();
     for t in 0..3 {
@@ -316,7 +318,12 @@ fn an_apng_holds_every_frame_with_its_delay_and_exact_pixels() {
         let fc = reader.info().frame_control.unwrap();
         // 12.5 frames/s is 2/25 s a frame.
         assert_eq!((fc.delay_num, fc.delay_den), (2, 25));
-        let want = crate::image_file::srgb_samples(w, &synthetic(w, h, t), PngDepth::Eight);
+        let want = crate::image_file::srgb_samples(
+            w,
+            &synthetic(w, h, t),
+            PngDepth::Eight,
+            &Default::default(),
+        );
         assert_eq!(&buf[..want.len()], &want[..], "frame {t}");
     }
     // read_image takes the first frame, as of any PNG.
@@ -348,6 +355,59 @@ fn a_sequence_writes_one_file_per_frame_by_its_number_creating_the_folder() {
     assert!(psnr(&back.channels, &synthetic(w, h, 5)).is_infinite());
 }
 
+#[test]
+fn every_frame_takes_the_settings_display_map_and_exr_frames_stay_linear() {
+    use crate::tonemap::{DisplayMap, Tonemap, TONEMAP_KEY};
+    let dir = tempfile::tempdir().unwrap();
+    // The encoder's smallest frame is 16 x 16.
+    let (w, h) = (16, 16);
+    // Ten times white in one corner: clip would show it white, exposure below it.
+    let mut frame = synthetic(w, h, 0);
+    frame[0][0] = 10.0;
+    let display = DisplayMap::new(Tonemap::Exposure, -1.0).unwrap();
+    let settings = EncodeSettings {
+        display,
+        ..settings(30.0)
+    };
+    for ext in ["png", "exr"] {
+        let text = format!("{}/{ext}/%d.{ext}", dir.path().display());
+        let out = VideoOutput::parse(&text, false).unwrap();
+        let mut writer = VideoWriter::create(&out, w, h, 1, &settings).unwrap();
+        // The frame's own map is replaced by the video's.
+        writer.push(0, &frame, &ImageMeta::default()).unwrap();
+        writer.finish().unwrap();
+        let path = FramePattern::parse(&text).unwrap().path(0);
+        let back = read_image(&path).unwrap();
+        if ext == "exr" {
+            assert_eq!(back.channels, frame);
+            continue;
+        }
+        let curve = display.curve();
+        let want = |v: f32| (curve.srgb(v) * 255.0).round();
+        for c in 0..3 {
+            for (i, v) in back.channels[c].iter().enumerate() {
+                assert_eq!(code8(*v), want(frame[c][i]) as f64, "channel {c} pixel {i}");
+            }
+        }
+        assert!(code8(back.channels[0][0]) < 255.0);
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes
+            .windows(TONEMAP_KEY.len())
+            .any(|s| s == TONEMAP_KEY.as_bytes()));
+    }
+    // An MP4 is encoded from the mapped values: the bright corner is not white.
+    let out = VideoOutput::Mp4(dir.path().join("a.mp4"));
+    let mut writer = VideoWriter::create(&out, w, h, 1, &settings).unwrap();
+    let flat: [Vec<f32>; 3] = std::array::from_fn(|_| vec![10.0; w * h]);
+    writer.push(0, &flat, &ImageMeta::default()).unwrap();
+    writer.finish().unwrap();
+    let mut reader = Mp4Reader::open(&dir.path().join("a.mp4")).unwrap();
+    let back = reader.next_frame().unwrap().unwrap();
+    // 1 - exp(-5) is 0.9933 linear, code 254 of 255; H.264 may move it by a code or two.
+    let code = code8(back.channels[1][w + 1]);
+    assert!((250.0..255.0).contains(&code), "{code}");
+}
+
 /// Encode speed at 1280 x 720 (run with `--ignored --nocapture`).
 #[test]
 #[ignore]
@@ -377,7 +437,7 @@ fn encode_speed_at_720p() {
         .fold(f64::INFINITY, f64::min);
     // The colour conversions alone, to tell them from the codec.
     let start = std::time::Instant::now();
-    let yuv = super::yuv::rgb_to_yuv420(w, h, &frames[0], (w, h));
+    let yuv = super::yuv::rgb_to_yuv420(w, h, &frames[0], (w, h), &Default::default());
     let to_yuv = start.elapsed().as_secs_f64();
     let planes = super::yuv::YuvPlanes {
         y: &yuv.y,

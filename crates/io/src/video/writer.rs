@@ -7,6 +7,7 @@ use super::mp4_write::Mp4Sink;
 use super::{EncodeSettings, FramePattern, VideoError, VideoOutput, MAX_FPS, MAX_FRAMES, MIN_FPS};
 use crate::atomic::write_bytes_atomic;
 use crate::image_file::{check_size, encode_image, ImageMeta, PngDepth};
+use crate::tonemap::DisplayMap;
 
 /// What a finished video is.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -43,6 +44,8 @@ pub struct VideoWriter {
     frames: usize,
     pushed: usize,
     bytes: u64,
+    /// The map of every frame, from the settings.
+    display: DisplayMap,
     sink: Sink,
 }
 
@@ -104,6 +107,7 @@ impl VideoWriter {
             frames,
             pushed: 0,
             bytes: 0,
+            display: settings.display,
             sink,
         })
     }
@@ -112,7 +116,8 @@ impl VideoWriter {
     /// frames in push order). `channels` are planar linear RGB, `width * height` each, as
     /// created. `meta` goes into a sequence's frame files as
     /// [`encode_image`](crate::image_file::encode_image) takes it, and the first frame's into
-    /// an APNG; an MP4 records none.
+    /// an APNG; an MP4 records none. Its `display` is replaced by the settings' one, so that
+    /// every frame of a video is shown alike.
     pub fn push(
         &mut self,
         index: u64,
@@ -166,8 +171,12 @@ impl VideoWriter {
             });
         }
         let order = self.pushed as u64;
+        let meta = &ImageMeta {
+            display: self.display,
+            ..meta.clone()
+        };
         match &mut self.sink {
-            Sink::Mp4(sink) => sink.push(order, channels)?,
+            Sink::Mp4(sink) => sink.push(order, channels, &self.display)?,
             Sink::Apng(sink) => sink.push(order, channels, meta)?,
             Sink::Sequence {
                 pattern,

@@ -6,8 +6,9 @@
 //! reads back with the colours it was given. The chroma of each 2 x 2 block is the mean of its
 //! four pixels (centre-sited); reading interpolates it bilinearly from the same centres.
 
-use raster::linear_to_srgb;
 use rayon::prelude::*;
+
+use crate::tonemap::DisplayMap;
 
 /// BT.709 luma weight of red.
 const KR: f32 = 0.2126;
@@ -60,14 +61,17 @@ fn code(v: f32) -> u8 {
 }
 
 /// Converts planar linear RGB (`width` x `height`) to I420 of the even size `padded`,
-/// repeating the last column and row into the padding.
+/// repeating the last column and row into the padding; each value is mapped to the display by
+/// `display` before it is sRGB-encoded.
 pub(crate) fn rgb_to_yuv420(
     width: usize,
     height: usize,
     channels: &[Vec<f32>; 3],
     padded: (usize, usize),
+    display: &DisplayMap,
 ) -> Yuv420 {
     let (pw, ph) = padded;
+    let curve = display.curve();
     // sRGB-encoded R'G'B' of the padded picture, one row at a time in parallel: the transfer
     // function's powf is most of the cost.
     let mut encoded = vec![[0.0f32; 3]; pw * ph];
@@ -78,7 +82,7 @@ pub(crate) fn rgb_to_yuv420(
             let src_row = row.min(height - 1) * width;
             for (col, px) in out.iter_mut().enumerate() {
                 let i = src_row + col.min(width - 1);
-                *px = [0, 1, 2].map(|c| linear_to_srgb(channels[c][i]));
+                *px = [0, 1, 2].map(|c| curve.srgb(channels[c][i]));
             }
         });
     let mut y = vec![0u8; pw * ph];
