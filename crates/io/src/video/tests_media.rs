@@ -384,9 +384,9 @@ fn every_frame_takes_the_settings_display_map_and_exr_frames_stay_linear() {
         }
         let curve = display.curve();
         let want = |v: f32| (curve.srgb(v) * 255.0).round();
-        for c in 0..3 {
-            for (i, v) in back.channels[c].iter().enumerate() {
-                assert_eq!(code8(*v), want(frame[c][i]) as f64, "channel {c} pixel {i}");
+        for (c, (got, given)) in back.channels.iter().zip(&frame).enumerate() {
+            for (i, (v, g)) in got.iter().zip(given).enumerate() {
+                assert_eq!(code8(*v), want(*g) as f64, "channel {c} pixel {i}");
             }
         }
         assert!(code8(back.channels[0][0]) < 255.0);
