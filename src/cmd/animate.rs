@@ -106,6 +106,8 @@ pub struct CommonArgs {
     pub sim: SimArgs,
     #[command(flatten)]
     pub eye_source: EyeSourceArgs,
+    #[command(flatten)]
+    pub display: super::display::DisplayArgs,
     /// No progress bar and no summary line.
     #[arg(long)]
     pub quiet: bool,
@@ -268,7 +270,10 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     };
     let start = Instant::now();
     let t = &common.timing;
-    let out = common.out.plan(t.fps, None)?;
+    let out = common
+        .out
+        .plan(t.fps, None)?
+        .with_display(&common.display)?;
     let fps = out.settings.fps;
     if !(t.seconds.is_finite() && t.seconds > 0.0 && t.seconds <= MAX_SECONDS) {
         bail!(
@@ -340,6 +345,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         "arcmin_per_px": arcmin,
         "fov_deg": AngularSize::fov_deg_of(arcmin, w),
         "fps": fps,
+        "display": out.display_record(),
         "seconds_moving": t.seconds,
         "hold_s": t.hold_s,
         "ease": format!("{:?}", t.ease).to_lowercase(),

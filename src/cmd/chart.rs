@@ -65,6 +65,8 @@ pub struct ChartArgs {
     pub sim: super::sim_args::SimArgs,
     #[command(flatten)]
     pub eye_source: super::eye_source::EyeSourceArgs,
+    #[command(flatten)]
+    pub display: super::display::DisplayArgs,
     /// No summary line.
     #[arg(long)]
     pub quiet: bool,
@@ -143,7 +145,12 @@ pub fn chart_image(chart: &chart::Chart) -> Result<(render::LinearImage, render:
 /// Runs `vsi chart`.
 pub fn run(args: &ChartArgs) -> Result<()> {
     let spec = spec(args)?;
-    super::output::image_kind(&args.output)?;
+    let kind = super::output::image_kind(&args.output)?;
+    // The -o picture's map (the sharp chart's too); EXR and NPY files ignore it.
+    let display = args
+        .display
+        .for_picture(&args.output, kind)?
+        .unwrap_or_default();
     let mut files = super::outputs::Files::new();
     if let Some(e) = &args.eye {
         files.input("--eye", Path::new(e));
@@ -183,7 +190,14 @@ pub fn run(args: &ChartArgs) -> Result<()> {
     let depth = vec![chart.distance_m() as f32; w * h];
     let Some(sim) = simulator else {
         let tx = vsi_io::atomic::begin();
-        super::output::write_gray(&args.output, w, h, chart.luminance(), chart.arcmin_per_px())?;
+        super::output::write_gray(
+            &args.output,
+            w,
+            h,
+            chart.luminance(),
+            chart.arcmin_per_px(),
+            display,
+        )?;
         let depth_path = depth_out.expect("a chart without --eye writes its depth");
         super::output::write_depth(&depth_path, w, h, &depth)?;
         super::output::commit(tx)?;
@@ -209,9 +223,17 @@ pub fn run(args: &ChartArgs) -> Result<()> {
         h,
         seen.image.channels(),
         chart.arcmin_per_px(),
+        display,
     )?;
     if let Some(sharp) = &args.sharp_out {
-        super::output::write_gray(sharp, w, h, chart.luminance(), chart.arcmin_per_px())?;
+        super::output::write_gray(
+            sharp,
+            w,
+            h,
+            chart.luminance(),
+            chart.arcmin_per_px(),
+            display,
+        )?;
     }
     if let Some(depth_path) = &depth_out {
         super::output::write_depth(depth_path, w, h, &depth)?;

@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use vsi_io::image_file::{ImageMeta, PngDepth};
 use vsi_io::video::{EncodeSettings, VideoOutput, VideoSummary, VideoWriter};
 
+use super::display::DisplayArgs;
 use crate::exit::Failure;
 
 /// Highest frame rate accepted (frames per second).
@@ -132,6 +133,9 @@ impl ClipOutputArgs {
                 fps: check_fps(fps)?,
                 bitrate_bps,
                 png_depth,
+                // Clip at 1, which leaves frames that are display values already (`vsi video
+                // join`'s) as they are; `with_display` sets another.
+                display: Default::default(),
             },
             sidecar,
         })
@@ -148,6 +152,22 @@ fn failure(e: impl std::fmt::Display) -> anyhow::Error {
 const APNG_BYTES_PER_PIXEL: u64 = 3;
 
 impl ClipOutput {
+    /// The output with the map `display` gives for its frames (checked: the flags are
+    /// refused for EXR and NPY frames, which stay linear).
+    pub fn with_display(mut self, display: &DisplayArgs) -> Result<ClipOutput> {
+        self.settings.display = display.for_video(&self.output)?.unwrap_or_default();
+        Ok(self)
+    }
+
+    /// The sidecar's record of the frames' map: `null` for EXR and NPY frames.
+    pub fn display_record(&self) -> serde_json::Value {
+        let linear = matches!(
+            self.output,
+            VideoOutput::Sequence { kind, .. } if kind != vsi_io::image_file::OutputKind::Png
+        );
+        super::display::record((!linear).then_some(self.settings.display))
+    }
+
     /// Refuses, before any frame, an animated PNG whose frames might not fit in `limit`
     /// bytes of memory (an APNG is kept whole until it is written; an MP4 holds only its
     /// compressed stream, a sequence nothing).
@@ -207,6 +227,8 @@ impl ClipOutput {
 /// from run to run, so a frame rendered alone is the same file as in a whole run.
 pub fn frame_meta(index: u64, arcmin_per_px: f64) -> ImageMeta {
     ImageMeta {
+        // The video's map replaces the frame's (`VideoWriter::push`).
+        display: Default::default(),
         arcmin_per_px: Some(arcmin_per_px),
         text: vec![
             (

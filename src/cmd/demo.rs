@@ -142,6 +142,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         ch,
         drawn.luminance(),
         CHART_ARCMIN_PER_PX,
+        vsi_io::tonemap::DisplayMap::default(),
     )?;
     let (chart_image, chart_depth) = super::chart::chart_image(&drawn)?;
 
@@ -160,6 +161,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         sh,
         &street_img.rgb,
         street_img.arcmin_per_px,
+        vsi_io::tonemap::DisplayMap::default(),
     )?;
     super::output::write_depth(&dir.join("street-depth.exr"), sw, sh, &street_img.depth_m)?;
 
@@ -188,6 +190,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             ch,
             chart_sim.image.channels(),
             CHART_ARCMIN_PER_PX,
+            vsi_io::tonemap::DisplayMap::default(),
         )?;
         let street_sim = sim
             .render(&street_linear, &street_depth, &render::simulator::Silent)
@@ -198,6 +201,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             sh,
             street_sim.image.channels(),
             street_img.arcmin_per_px,
+            vsi_io::tonemap::DisplayMap::default(),
         )?;
 
         // The PSF picture at the wavelength a one-channel render uses, not the measurement's.
@@ -223,6 +227,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             PSF_SIZE,
             &shown,
             CHART_ARCMIN_PER_PX,
+            vsi_io::tonemap::DisplayMap::default(),
         )?;
 
         let w = match e.pupil_mm {
@@ -272,6 +277,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         ch2,
         &contact,
         (CONTACT_REDUCE as f64) * CHART_ARCMIN_PER_PX,
+        vsi_io::tonemap::DisplayMap::default(),
     )?;
     let html = index_html(&rows, &drawn, &street, pull_frames);
     vsi_io::write_bytes_atomic(&dir.join("index.html"), html.as_bytes())
@@ -306,6 +312,7 @@ fn focus_pull(dir: &Path, image: &render::LinearImage, depth: &render::DepthMap)
         fps: PULL_FPS,
         bitrate_bps: None,
         png_depth: vsi_io::image_file::PngDepth::Eight,
+        display: vsi_io::tonemap::DisplayMap::default(),
     };
     let mut writer = vsi_io::video::VideoWriter::create(
         &output,

@@ -1,13 +1,15 @@
 //! Writing colour images and depth maps for `vsi chart`, `vsi scene` and `vsi demo`, always
 //! atomically.
 //!
-//! Colour goes through `vsi_io::image_file` (sRGB PNG, or linear EXR/NPY by extension); depth
+//! Colour goes through `vsi_io::image_file` (sRGB PNG through a display map, or linear EXR/NPY
+//! by extension); depth
 //! goes by extension to a float OpenEXR, PFM or NPY file in metres along the line of sight
 //! (infinity allowed), or a 16-bit PNG in millimetres, which `vsi render --depth` reads.
 
 use anyhow::{Context, Result};
 use std::path::Path;
 use vsi_io::image_file::OutputKind;
+use vsi_io::tonemap::DisplayMap;
 
 fn failure(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(crate::exit::Failure(e.to_string()))
@@ -20,19 +22,22 @@ pub fn image_kind(path: &Path) -> Result<OutputKind> {
         .with_context(|| format!("{}: output must end in .png, .exr or .npy", path.display()))
 }
 
-/// Writes planar linear RGB (by extension: sRGB PNG, linear EXR or NPY), recording the
-/// picture's `arcmin_per_px` in PNG and EXR files so `vsi render` needs no angular flag.
+/// Writes planar linear RGB (by extension: sRGB PNG mapped by `display`, linear EXR or NPY),
+/// recording the picture's `arcmin_per_px` in PNG and EXR files so `vsi render` needs no
+/// angular flag.
 pub fn write_rgb(
     path: &Path,
     width: usize,
     height: usize,
     channels: &[Vec<f32>; 3],
     arcmin_per_px: f64,
+    display: DisplayMap,
 ) -> Result<()> {
     image_kind(path)?;
     let meta = vsi_io::image_file::ImageMeta {
         arcmin_per_px: Some(arcmin_per_px),
         text: Vec::new(),
+        display,
     };
     vsi_io::image_file::write_image_with(
         path,
@@ -52,9 +57,10 @@ pub fn write_interleaved(
     height: usize,
     rgb: &[f32],
     arcmin_per_px: f64,
+    display: DisplayMap,
 ) -> Result<()> {
     let channels = [0, 1, 2].map(|c| rgb.iter().skip(c).step_by(3).copied().collect());
-    write_rgb(path, width, height, &channels, arcmin_per_px)
+    write_rgb(path, width, height, &channels, arcmin_per_px, display)
 }
 
 /// Writes one linear gray channel as RGB.
@@ -64,9 +70,10 @@ pub fn write_gray(
     height: usize,
     gray: &[f32],
     arcmin_per_px: f64,
+    display: DisplayMap,
 ) -> Result<()> {
     let channels = [gray.to_vec(), gray.to_vec(), gray.to_vec()];
-    write_rgb(path, width, height, &channels, arcmin_per_px)
+    write_rgb(path, width, height, &channels, arcmin_per_px, display)
 }
 
 /// Writes a depth map in metres by extension (`vsi_io::depth_write`: EXR `Z` channel, PFM,

@@ -43,13 +43,16 @@ pub struct RenderArgs {
     pub eye_source: super::eye_source::EyeSourceArgs,
     #[command(flatten)]
     pub compare: super::view::CompareArgs,
+    #[command(flatten)]
+    pub display: super::display::DisplayArgs,
     /// PNG bits per channel.
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u8).range(8..=16))]
     pub bit_depth: u8,
     /// No progress bar and no summary line.
     #[arg(long)]
     pub quiet: bool,
-    /// Output: .png (sRGB), .exr or .npy (linear float); settings go to OUT.json.
+    /// Output: .png (sRGB, through --tonemap), .exr or .npy (linear float); settings go to
+    /// OUT.json.
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
 }
@@ -58,6 +61,8 @@ pub struct RenderArgs {
 struct Plan {
     kind: OutputKind,
     png_depth: PngDepth,
+    /// `None` for EXR and NPY, which are linear.
+    display: Option<vsi_io::tonemap::DisplayMap>,
     eyes: Eyes,
     angular: Option<AngularSize>,
     depth: DepthReading,
@@ -87,6 +92,7 @@ impl Plan {
         }
         files.output("-o", &args.output)?;
         files.output("the settings sidecar", &sidecar_path(&args.output))?;
+        let display = args.display.for_picture(&args.output, kind)?;
         let angular = args.angular.angular()?;
         let depth = args.depth_flags.reading(args.quiet)?;
         let eyes = Eyes::resolve(&args.eye, &args.eye_source, &args.compare, &args.sim)?;
@@ -97,6 +103,7 @@ impl Plan {
             } else {
                 PngDepth::Eight
             },
+            display,
             eyes,
             angular,
             depth,
@@ -155,6 +162,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         height: h,
         arcmin_per_px: arcmin,
         fov_deg: AngularSize::fov_deg_of(arcmin, w),
+        display: plan.display,
         eyes,
         seconds_read_image,
         seconds_read_depth,
@@ -196,6 +204,7 @@ fn write_outputs(
     let meta = ImageMeta {
         arcmin_per_px: Some(img.arcmin_per_px()),
         text,
+        display: plan.display.unwrap_or_default(),
     };
     // The sidecar is staged first and both are committed together: an image never stands
     // without its settings, and a failure leaves older files of these names as they were.

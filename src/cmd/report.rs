@@ -122,6 +122,9 @@ pub struct Report {
     pub height: usize,
     pub arcmin_per_px: f64,
     pub fov_deg: f64,
+    /// How the PNG shows linear light (`--tonemap`, `--exposure`); `null` for EXR and NPY,
+    /// which are linear.
+    pub display: Option<vsi_io::tonemap::DisplayMap>,
     pub eyes: Vec<EyeReport>,
     /// Seconds spent reading and decoding the picture.
     pub seconds_read_image: f64,

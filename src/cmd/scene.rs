@@ -60,6 +60,8 @@ pub struct SceneArgs {
     pub sim: super::sim_args::SimArgs,
     #[command(flatten)]
     pub eye_source: super::eye_source::EyeSourceArgs,
+    #[command(flatten)]
+    pub display: super::display::DisplayArgs,
     /// With --reference: allow a pupil larger than the measured one (continues the
     /// wavefront's polynomial beyond where it was measured).
     #[arg(long, requires = "reference")]
@@ -112,7 +114,12 @@ pub fn resolve_eye(spec: &str, source: &super::eye_source::EyeSourceArgs) -> Res
 
 /// Runs `vsi scene`.
 pub fn run(args: &SceneArgs) -> Result<()> {
-    super::output::image_kind(&args.output)?;
+    let kind = super::output::image_kind(&args.output)?;
+    // The map of the pictures of the scene; the difference image (a measurement) is clipped.
+    let display = args
+        .display
+        .for_picture(&args.output, kind)?
+        .unwrap_or_default();
     let mut files = super::outputs::Files::new();
     files.input("the scene", &args.scene);
     if let Some(e) = &args.eye {
@@ -145,7 +152,14 @@ pub fn run(args: &SceneArgs) -> Result<()> {
         let depth_path = depth_out.expect("a scene without --eye writes its depth");
         let tx = vsi_io::atomic::begin();
         super::output::write_depth(&depth_path, w, h, &image.depth_m)?;
-        super::output::write_interleaved(&args.output, w, h, &image.rgb, image.arcmin_per_px)?;
+        super::output::write_interleaved(
+            &args.output,
+            w,
+            h,
+            &image.rgb,
+            image.arcmin_per_px,
+            display,
+        )?;
         super::output::commit(tx)?;
         let finite = image.depth_m.iter().filter(|d| d.is_finite());
         let (near, far) = finite.fold((f32::INFINITY, 0.0f32), |(n, f), d| (n.min(*d), f.max(*d)));
@@ -168,7 +182,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     };
     pupil_samples(args)?;
     if args.reference {
-        return run_reference(args, &scene, spec);
+        return run_reference(args, &scene, spec, display);
     }
     let default_method = if args.compare_reference {
         optics::psf::Method::Geometric
@@ -199,16 +213,17 @@ pub fn run(args: &SceneArgs) -> Result<()> {
         None
     };
     let tx = vsi_io::atomic::begin();
-    super::output::write_rgb(&args.output, w, h, seen.image.channels(), arcmin)?;
+    super::output::write_rgb(&args.output, w, h, seen.image.channels(), arcmin, display)?;
     if let Some(depth_path) = &depth_out {
         super::output::write_depth(depth_path, w, h, &image.depth_m)?;
     }
     let ref_path = super::output::sibling(&args.output, "reference");
     let diff_path = super::output::sibling(&args.output, "difference");
     if let Some((exact, _)) = &reference {
-        super::output::write_interleaved(&ref_path, w, h, exact, arcmin)?;
+        super::output::write_interleaved(&ref_path, w, h, exact, arcmin, display)?;
         let diff = scene::compare::difference(&layered, exact, DIFFERENCE_GAIN);
-        super::output::write_interleaved(&diff_path, w, h, &diff, arcmin)?;
+        let clip = vsi_io::tonemap::DisplayMap::default();
+        super::output::write_interleaved(&diff_path, w, h, &diff, arcmin, clip)?;
     }
     super::output::commit(tx)?;
     if !args.quiet {
@@ -258,7 +273,12 @@ pub fn reference_settings(args: &SceneArgs, sim: &render::Simulator) -> scene::R
 }
 
 /// `vsi scene --eye E --reference`: the pupil-sampling render alone.
-fn run_reference(args: &SceneArgs, scene: &scene::Scene, spec: &str) -> Result<()> {
+fn run_reference(
+    args: &SceneArgs,
+    scene: &scene::Scene,
+    spec: &str,
+    display: vsi_io::tonemap::DisplayMap,
+) -> Result<()> {
     if args.sim.method.is_some() || args.sim.exact || args.sim.no_edge_matting {
         anyhow::bail!("--method, --exact and --no-edge-matting are for the layered render; --reference traces rays from the pupil (use --compare-reference for both)");
     }
@@ -281,7 +301,14 @@ fn run_reference(args: &SceneArgs, scene: &scene::Scene, spec: &str) -> Result<(
     let rgb = scene::render_reference(scene, &wavefront, &reference_settings(args, &sim));
     let (w, h) = (scene.view.width, scene.view.height);
     let tx = vsi_io::atomic::begin();
-    super::output::write_interleaved(&args.output, w, h, &rgb, scene.view.arcmin_per_px())?;
+    super::output::write_interleaved(
+        &args.output,
+        w,
+        h,
+        &rgb,
+        scene.view.arcmin_per_px(),
+        display,
+    )?;
     if let Some(depth_path) = &args.depth_out {
         super::output::write_depth(depth_path, w, h, &scene::rasterize(scene).depth_m)?;
     }

@@ -60,6 +60,8 @@ pub struct VideoArgs {
     pub eye_source: super::eye_source::EyeSourceArgs,
     #[command(flatten)]
     pub compare: CompareArgs,
+    #[command(flatten)]
+    pub display: super::display::DisplayArgs,
     /// Frame rate of the output [default: the input clip's; 30 for a sequence].
     #[arg(long, allow_negative_numbers = true)]
     pub fps: Option<f64>,
@@ -208,7 +210,7 @@ impl Plan {
             (None, Colour::Mp4 { reader, .. }) => reader.fps(),
             (None, Colour::Frames(_)) => clip::DEFAULT_FPS,
         };
-        let out = args.out.plan(fps, shard)?;
+        let out = args.out.plan(fps, shard)?.with_display(&args.display)?;
         if let VideoOutput::Sequence { pattern, .. } = &out.output {
             let mut inputs: Vec<&[(u64, PathBuf)]> = Vec::new();
             if let Colour::Frames(f) = &colour {
@@ -428,6 +430,7 @@ pub fn run(args: &VideoArgs) -> Result<()> {
         "arcmin_per_px": arcmin,
         "fov_deg": AngularSize::fov_deg_of(arcmin, w),
         "fps": plan.out.settings.fps,
+        "display": plan.out.display_record(),
         "depth": match &plan.depths {
             Depths::Frames(_) => args.depth_flags.describe(Some("one map per frame")),
             Depths::One(p) => args.depth_flags.describe(Some(&format!("{} for every frame", p.display()))),

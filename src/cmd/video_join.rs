@@ -106,13 +106,14 @@ struct Recorded {
 }
 
 /// What [`clip_identity`] lists, in its order, for messages.
-const IDENTITY_FIELDS: [&str; 6] = [
+const IDENTITY_FIELDS: [&str; 7] = [
     "clip lengths",
     "frame rates",
     "widths",
     "heights",
     "angular sizes",
     "eyes (or their pupil, accommodation, colour or method)",
+    "tone maps (--tonemap, --exposure)",
 ];
 
 /// The settings of a run that must agree between the parts of one clip.
@@ -140,7 +141,8 @@ fn clip_identity(v: &serde_json::Value) -> serde_json::Value {
         v["width"],
         v["height"],
         v["arcmin_per_px"],
-        eyes
+        eyes,
+        v["display"]
     ])
 }
 
@@ -193,6 +195,8 @@ fn read_sidecars(folder: &Path, rec: &mut Recorded) -> Result<usize> {
                 "arcmin_per_px": v["arcmin_per_px"],
                 "fov_deg": v["fov_deg"],
                 "depth": v["depth"],
+                // The parts' frames were mapped to the display already; the join keeps them.
+                "display": v["display"],
             })
         });
         rec.frames_in_clip = v["frames_in_clip"].as_u64();
@@ -357,6 +361,10 @@ pub fn run(args: &JoinArgs) -> Result<()> {
         for (k, v) in d {
             json[k] = v.clone();
         }
+    }
+    if json["display"].is_null() {
+        // Linear parts (or none with a sidecar): the join's own encoding, clip at 1.
+        json["display"] = out.display_record();
     }
     let summary = out.finish(writer, json)?;
     if !args.quiet {
