@@ -144,6 +144,9 @@ pub struct Report {
     pub fov_deg: f64,
     /// What a linear 1.0 of the picture means (cd/m^2).
     pub luminance_cd_m2: f64,
+    /// How the PNG shows linear light (`--tonemap`, `--exposure`); `null` for EXR and NPY,
+    /// which are linear.
+    pub display: Option<vsi_io::tonemap::DisplayMap>,
     pub eyes: Vec<EyeReport>,
     /// Seconds spent reading and decoding the picture.
     pub seconds_read_image: f64,

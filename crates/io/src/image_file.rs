@@ -22,8 +22,10 @@
 //! 3. otherwise `None`, and the caller must be told the angle. `.npy` arrays carry no
 //!    metadata, so they always give `None`.
 //!
-//! Writing: PNG is sRGB-encoded 8- or 16-bit with `tEXt` chunks (and an sRGB chunk); EXR
-//! (written with the `exr` crate, RGB `f32`) and NPY are linear `f32`. The arcmin per pixel in
+//! Writing: PNG is sRGB-encoded 8- or 16-bit with `tEXt` chunks (and an sRGB chunk), after
+//! [`ImageMeta::display`] has brought linear light into the display's range (clip at 1 by
+//! default; [`crate::tonemap`]); EXR (written with the `exr` crate, RGB `f32`) and NPY are
+//! linear `f32`, untouched by the display map. The arcmin per pixel in
 //! [`ImageMeta`] goes into a PNG `tEXt` chunk as shortest round-trip decimal text, or an EXR
 //! `double` attribute, so that reading it back gives the same `f64`; NPY has no room for it.
 //! Other text goes to PNG only. Every write goes through a temporary file.
@@ -31,12 +33,16 @@
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use raster::{linear_to_srgb, srgb_to_linear, AngularSize};
+use raster::{srgb_to_linear, AngularSize};
 use rayon::prelude::*;
 
 use crate::atomic::{write_bytes_atomic, WriteError};
 use crate::image_meta::{check_arcmin, read_angular};
 use crate::npy::{encode_npy_f32, parse_npy, NpyDtype};
+use crate::tonemap::DisplayMap;
+
+pub use crate::png_write::encode_png;
+pub(crate) use crate::png_write::{png_encoder, png_text, srgb_samples};
 
 pub use crate::image_meta::ARCMIN_PER_PX_KEY;
 
@@ -115,7 +121,7 @@ pub struct DecodedImage {
     pub angular: Option<AngularSize>,
 }
 
-/// What is recorded in an image file besides the pixels.
+/// What is recorded in an image file besides the pixels, and how a PNG shows them.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ImageMeta {
     /// The angle one pixel subtends, arcmin, so that a later read knows the picture's size
@@ -123,6 +129,10 @@ pub struct ImageMeta {
     pub arcmin_per_px: Option<f64>,
     /// PNG `tEXt` chunks (keyword, text); not written to EXR or NPY.
     pub text: Vec<(String, String)>,
+    /// How a PNG maps linear light to its 0..1 range before sRGB encoding, recorded in its
+    /// text when not the default ([`DisplayMap::png_text`]). EXR and NPY ignore it: they
+    /// stay linear.
+    pub display: DisplayMap,
 }
 
 pub(crate) fn format_err(path: &Path, what: impl Into<String>) -> ImageFileError {
@@ -421,113 +431,9 @@ impl OutputKind {
     }
 }
 
-/// First code point beyond Latin-1 (ISO 8859-1), the character set of PNG `tEXt` chunks.
-const LATIN1_END: u32 = 0x100;
-
-/// PNG compression of every picture vsi writes. The default (zlib level 6) spent about 1 s of
-/// one core on a 1080p render, as long as reading and writing everything else together; the
-/// `fdeflate` encoder this selects runs many times faster for files a few tens of percent
-/// larger, which the user pays for once on disk and never in waiting.
-pub(crate) const PNG_COMPRESSION: png::Compression = png::Compression::Fast;
-
-/// The interleaved sRGB samples of a PNG's image data (big-endian at 16 bits), row-major.
-/// Rows are converted in parallel: the transfer function's `powf` is most of the cost.
-pub(crate) fn srgb_samples(width: usize, channels: &[Vec<f32>; 3], depth: PngDepth) -> Vec<u8> {
-    let bytes_per_sample = match depth {
-        PngDepth::Eight => 1,
-        PngDepth::Sixteen => 2,
-    };
-    let row_bytes = 3 * width * bytes_per_sample;
-    let n = channels[0].len();
-    let mut data = vec![0u8; 3 * n * bytes_per_sample];
-    data.par_chunks_mut(row_bytes)
-        .enumerate()
-        .for_each(|(row, out)| {
-            let start = row * width;
-            let px = out.chunks_exact_mut(3 * bytes_per_sample);
-            for (i, px) in (start..start + width).zip(px) {
-                for (c, sample) in px.chunks_exact_mut(bytes_per_sample).enumerate() {
-                    let e = linear_to_srgb(channels[c][i]);
-                    match depth {
-                        PngDepth::Eight => sample[0] = (e * u8::MAX as f32).round() as u8,
-                        PngDepth::Sixteen => sample
-                            .copy_from_slice(&((e * u16::MAX as f32).round() as u16).to_be_bytes()),
-                    }
-                }
-            }
-        });
-    data
-}
-
-/// A PNG encoder set up as every vsi PNG is: RGB, sRGB chunk, `depth`, fast compression, and
-/// the text chunks (keyword, text). The APNG writer adds its animation to it.
-pub(crate) fn png_encoder<W: std::io::Write>(
-    out: W,
-    width: usize,
-    height: usize,
-    depth: PngDepth,
-    text: &[(String, String)],
-) -> Result<png::Encoder<'static, W>, String> {
-    let mut enc = png::Encoder::new(out, width as u32, height as u32);
-    enc.set_compression(PNG_COMPRESSION);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    enc.set_depth(match depth {
-        PngDepth::Eight => png::BitDepth::Eight,
-        PngDepth::Sixteen => png::BitDepth::Sixteen,
-    });
-    for (k, v) in text {
-        // tEXt holds Latin-1 only; a name, label or path beyond it goes in an
-        // international (UTF-8) iTXt chunk, which every PNG reader understands.
-        let latin1 = v.chars().all(|c| (c as u32) < LATIN1_END);
-        if latin1 {
-            enc.add_text_chunk(k.clone(), v.clone())
-        } else {
-            enc.add_itxt_chunk(k.clone(), v.clone())
-        }
-        .map_err(|e| e.to_string())?;
-    }
-    Ok(enc)
-}
-
-/// The text chunks a PNG of `meta` holds: its text, and the arcmin per pixel under
-/// [`ARCMIN_PER_PX_KEY`]. The field wins over a chunk of the same keyword in `text`, so a
-/// file never holds two answers.
-pub(crate) fn png_text(meta: &ImageMeta) -> Vec<(String, String)> {
-    let mut text: Vec<(String, String)> = meta
-        .text
-        .iter()
-        .filter(|(k, _)| meta.arcmin_per_px.is_none() || k != ARCMIN_PER_PX_KEY)
-        .cloned()
-        .collect();
-    if let Some(a) = meta.arcmin_per_px {
-        // `Display` for f64 is the shortest text that parses back to the same value.
-        text.push((ARCMIN_PER_PX_KEY.to_string(), a.to_string()));
-    }
-    text
-}
-
-/// Encodes planar linear RGB as an sRGB PNG with the given text chunks (keyword, text).
-pub fn encode_png(
-    width: usize,
-    height: usize,
-    channels: &[Vec<f32>; 3],
-    depth: PngDepth,
-    text: &[(String, String)],
-) -> Result<Vec<u8>, String> {
-    let mut bytes = Vec::new();
-    {
-        let enc = png_encoder(&mut bytes, width, height, depth, text)?;
-        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        let data = srgb_samples(width, channels, depth);
-        writer.write_image_data(&data).map_err(|e| e.to_string())?;
-        writer.finish().map_err(|e| e.to_string())?;
-    }
-    Ok(bytes)
-}
-
 /// Writes planar linear RGB to `path` as PNG (sRGB, `depth`, text chunks), EXR or NPY (linear
-/// f32), chosen by the extension. The same as [`write_image_with`] with no angular size.
+/// f32), chosen by the extension. The same as [`write_image_with`] with no angular size and
+/// the default display map (clip at 1).
 pub fn write_image(
     path: &Path,
     width: usize,
@@ -539,6 +445,7 @@ pub fn write_image(
     let meta = ImageMeta {
         arcmin_per_px: None,
         text: text.to_vec(),
+        display: DisplayMap::default(),
     };
     write_image_with(path, width, height, channels, depth, &meta)
 }
@@ -575,8 +482,15 @@ pub fn encode_image(
         check_arcmin(path, a)?;
     }
     Ok(match kind {
-        OutputKind::Png => encode_png(width, height, channels, depth, &png_text(meta))
-            .map_err(|e| format_err(path, e))?,
+        OutputKind::Png => encode_png(
+            width,
+            height,
+            channels,
+            depth,
+            &meta.display,
+            &png_text(meta),
+        )
+        .map_err(|e| format_err(path, e))?,
         OutputKind::Npy => {
             let mut interleaved = vec![0.0f32; 3 * width * height];
             interleaved
