@@ -11,7 +11,13 @@ fuzz_target!(|data: &[u8]| {
     let Some(text) = text(data) else {
         return;
     };
-    let parsed = scene::file::parse(text, NAME, "fuzz", Path::new("/nonexistent-vsi-fuzz-base"));
+    let parsed = scene::file::parse(
+        text,
+        NAME,
+        "fuzz",
+        Path::new("/nonexistent-vsi-fuzz-base"),
+        scene::DEFAULT_WHITE_CD_M2,
+    );
     if let Err(e) = parsed {
         // A scene error always names its file and field; the message is what must not be
         // empty.

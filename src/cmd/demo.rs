@@ -150,6 +150,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         "street.toml (built in)",
         "street",
         Path::new("."),
+        scene::DEFAULT_WHITE_CD_M2,
     )?;
     let street_img = scene::rasterize(&street);
     let (street_linear, street_depth) = street_img.pictures()?;

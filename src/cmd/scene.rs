@@ -137,7 +137,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
             &super::output::sibling(&args.output, "difference"),
         )?;
     }
-    let scene = scene::load(&args.scene)?;
+    let scene = scene::load(&args.scene, scene::DEFAULT_WHITE_CD_M2)?;
     let view = scene.view;
     let (w, h) = (view.width, view.height);
     let Some(spec) = args.eye.as_deref() else {

@@ -6,14 +6,16 @@
 //! width = 480                 # pixels (default 640)
 //! height = 320                # pixels (default 480)
 //! background = [1, 1, 1]      # linear RGB where nothing is hit (default black)
+//! # background_cd_m2 = 0.01   # or its luminance: background then gives only the chromaticity
 //! supersample = 4             # colour samples per pixel per axis (default 4)
 //!
 //! [[object]]
 //! name = "chart"
-//! shape = "rect"              # "rect" (default) or "plane" (unbounded)
+//! shape = "rect"              # "rect" (default), "disc" or "plane" (unbounded)
 //! distance_m = 6.0            # short for center_m = [0, 0, 6]
 //! # center_m = [0.0, 0.0, 6.0]  x to the subject's right, y up, z ahead; metres
 //! size_m = [1.2, 1.0]         # width, height; a chart texture gives its own size when left out
+//! # size_m = 0.4              a disc's diameter
 //! yaw_deg = 0.0               # turn about the vertical axis, positive: right edge away
 //! pitch_deg = 0.0             # tilt about the horizontal axis, positive: top edge away
 //! color = [0.8, 0.2, 0.2]     # solid colour when there is no texture (default white)
@@ -21,13 +23,22 @@
 //! # { type = "checker", size_m = 0.05, colors = [[1,1,1],[0,0,0]] }
 //! # { type = "noise", scale_m = 0.1, seed = 3, octaves = 3, colors = [[0.2,0.2,0.2],[0.6,0.6,0.6]] }
 //! # { type = "image", path = "photo.png" }        relative to the scene file
+//! # luminance_cd_m2 = 20000.0  the surface's luminance: color or texture then gives only the
+//! #                            chromaticity and pattern
 //! ```
 //!
 //! Chart letters have their true angular size as seen from `distance_m` of the texture (default:
 //! the object's own distance from the eye, `Z` of its centre). Colours are linear RGB, each
-//! component at least 0.
+//! component at least 0, relative to the white (linear 1.0 is a surface of the white
+//! luminance the scene is resolved with).
+//!
+//! With `luminance_cd_m2` the colours are scaled so that the brightest colour the texture
+//! shows (a solid colour itself; the brighter of two; a chart's paper or ink; an image's
+//! brightest texel) has Rec.709 luminance `luminance_cd_m2`, then divided by the white: the
+//! file says how bright the lamp is, the white only how the display shows it.
 
 use crate::geometry::{Shape, Surface, View};
+use crate::luminance;
 use crate::texture::{Rgb, Texture};
 use crate::{Object, Scene};
 use serde::Deserialize;
@@ -75,6 +86,7 @@ struct RawView {
     width: Option<i64>,
     height: Option<i64>,
     background: Option<[f64; 3]>,
+    background_cd_m2: Option<f64>,
     supersample: Option<i64>,
 }
 
@@ -85,15 +97,37 @@ struct RawObject {
     shape: Option<String>,
     center_m: Option<[f64; 3]>,
     distance_m: Option<f64>,
-    size_m: Option<[f64; 2]>,
+    size_m: Option<RawSize>,
     yaw_deg: Option<f64>,
     pitch_deg: Option<f64>,
     color: Option<[f64; 3]>,
     texture: Option<RawTexture>,
+    luminance_cd_m2: Option<f64>,
 }
 
-/// Reads and resolves a scene file; texture paths are relative to its folder.
-pub fn load(path: &Path) -> Result<Scene, SceneError> {
+/// `size_m`: one number for a disc's diameter, or `[width, height]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number of metres (a disc's diameter) or [width, height] in metres"
+)]
+enum RawSize {
+    Diameter(f64),
+    Sides([f64; 2]),
+}
+
+/// What `shape` asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Rect,
+    Disc,
+    Plane,
+}
+
+/// Reads and resolves a scene file; texture paths are relative to its folder. Luminances in
+/// cd/m2 become linear values relative to `white_cd_m2`, what linear 1.0 stands for
+/// ([`crate::DEFAULT_WHITE_CD_M2`] for the display white).
+pub fn load(path: &Path, white_cd_m2: f64) -> Result<Scene, SceneError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: file.clone(),
@@ -105,12 +139,24 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&text, &file, &name, &base)
+    parse(&text, &file, &name, &base, white_cd_m2)
 }
 
-/// Parses and resolves scene text. `file` names it in errors, `name` becomes the scene's name
-/// and `base` is the folder that image paths are relative to.
-pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, SceneError> {
+/// Parses and resolves scene text. `file` names it in errors, `name` becomes the scene's name,
+/// `base` is the folder that image paths are relative to and `white_cd_m2` the luminance that
+/// linear 1.0 stands for (as in [`load`]).
+pub fn parse(
+    text: &str,
+    file: &str,
+    name: &str,
+    base: &Path,
+    white_cd_m2: f64,
+) -> Result<Scene, SceneError> {
+    let white_cd_m2 = luminance::check_white(white_cd_m2).map_err(|message| SceneError {
+        file: file.into(),
+        field: "(white luminance)".into(),
+        message,
+    })?;
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         // `get`, not indexing: a span that does not fall on a character boundary must not
         // panic, only lose its line number.
@@ -125,7 +171,11 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
             message: toml_message(&e, text),
         }
     })?;
-    let r = Resolver { file, base };
+    let r = Resolver {
+        file,
+        base,
+        white_cd_m2,
+    };
     let v = raw.view.unwrap_or_default();
     let fov_deg = v.fov_deg.unwrap_or(DEFAULT_FOV_DEG);
     if !(fov_deg.is_finite() && fov_deg > 0.0 && fov_deg <= MAX_FOV_DEG) {
@@ -142,7 +192,17 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
         DEFAULT_SUPERSAMPLE,
         MAX_SUPERSAMPLE,
     )?;
-    let background = r.color("view.background", v.background.unwrap_or([0.0; 3]))?;
+    let background = match v.background_cd_m2 {
+        None => r.color("view.background", v.background.unwrap_or([0.0; 3]))?,
+        // A night sky is given by its luminance; its colour, white unless said, is the tint.
+        Some(l) => {
+            let tint = r.color("view.background", v.background.unwrap_or([1.0; 3]))?;
+            match r.absolute("view.background_cd_m2", l, Texture::Solid(tint))? {
+                Texture::Solid(c) => c,
+                _ => unreachable!("a solid colour scales to a solid colour"),
+            }
+        }
+    };
     let view = View {
         width,
         height,
@@ -162,6 +222,7 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
         view,
         supersample,
         background,
+        white_cd_m2,
         objects,
     })
 }
@@ -169,6 +230,7 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
 struct Resolver<'a> {
     file: &'a str,
     base: &'a Path,
+    white_cd_m2: f64,
 }
 
 impl Resolver<'_> {
@@ -205,6 +267,16 @@ impl Resolver<'_> {
             ));
         }
         Ok([c[0] as f32, c[1] as f32, c[2] as f32])
+    }
+
+    /// `texture` scaled so that its brightest colour has luminance `cd_m2` (the file's value
+    /// at `field`), in linear values relative to the white.
+    fn absolute(&self, field: &str, cd_m2: f64, texture: Texture) -> Result<Texture, SceneError> {
+        let cd_m2 = luminance::check_cd_m2(cd_m2).map_err(|m| self.err(field, m))?;
+        let (peak_y, max_c) = texture.peak();
+        let k = luminance::scale_to(cd_m2, self.white_cd_m2, peak_y, max_c)
+            .map_err(|m| self.err(field, m))?;
+        Ok(texture.scaled(k))
     }
 
     fn positive(&self, field: &str, v: f64, unit: &str) -> Result<f64, SceneError> {
@@ -261,24 +333,43 @@ impl Resolver<'_> {
         };
         let yaw = angle("yaw_deg", o.yaw_deg)?;
         let pitch = angle("pitch_deg", o.pitch_deg)?;
-        let plane = match o.shape.as_deref() {
-            None | Some("rect") => false,
-            Some("plane") => true,
+        let kind = match o.shape.as_deref() {
+            None | Some("rect") => Kind::Rect,
+            Some("disc") => Kind::Disc,
+            Some("plane") => Kind::Plane,
             Some(other) => {
                 return Err(self.err(
                     &at("shape"),
-                    format!("must be \"rect\" or \"plane\", got {other:?}"),
+                    format!("must be \"rect\", \"disc\" or \"plane\", got {other:?}"),
                 ))
             }
         };
-        let size = match o.size_m {
-            Some(s) => {
+        let size = match (o.size_m, kind) {
+            (None, _) => None,
+            (Some(RawSize::Diameter(d)), Kind::Disc) => {
+                let d = self.positive(&at("size_m"), d, "metres")?;
+                Some([d, d])
+            }
+            (Some(RawSize::Sides(s)), Kind::Disc) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    format!("a disc takes its diameter, one number of metres, got {s:?}"),
+                ))
+            }
+            (Some(RawSize::Diameter(d)), _) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    format!(
+                    "must be [width, height] in metres (one number is a disc's diameter), got {d}"
+                ),
+                ))
+            }
+            (Some(RawSize::Sides(s)), _) => {
                 for (k, v) in s.iter().enumerate() {
                     self.positive(&at(&format!("size_m[{k}]")), *v, "metres")?;
                 }
                 Some(s)
             }
-            None => None,
         };
         let z = center_m[2].abs().max(f64::MIN_POSITIVE);
         let (texture, natural) = match o.texture {
@@ -293,29 +384,42 @@ impl Resolver<'_> {
                 self.texture(&at, t, size, z, view)?
             }
         };
-        let extent_m = match (size, natural) {
-            (Some(s), _) => s,
-            (None, Some(n)) => n,
-            (None, None) if plane => [1.0, 1.0],
-            (None, None) => {
+        let extent_m = match (size, natural, kind) {
+            (Some(s), _, _) => s,
+            (None, _, Kind::Disc) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    "missing: a disc needs its diameter in metres".into(),
+                ))
+            }
+            (None, Some(n), _) => n,
+            (None, None, Kind::Plane) => [1.0, 1.0],
+            (None, None, _) => {
                 return Err(self.err(
                     &at("size_m"),
                     "missing: a rect needs [width, height] in metres".into(),
                 ))
             }
         };
-        let shape = if plane {
-            Shape::Plane
-        } else {
-            Shape::Rect {
+        let shape = match kind {
+            Kind::Plane => Shape::Plane,
+            Kind::Disc => Shape::Disc {
+                diameter_m: extent_m[0],
+            },
+            Kind::Rect => Shape::Rect {
                 width_m: extent_m[0],
                 height_m: extent_m[1],
-            }
+            },
+        };
+        let texture = match o.luminance_cd_m2 {
+            Some(l) => self.absolute(&at("luminance_cd_m2"), l, texture)?,
+            None => texture,
         };
         Ok(Object {
             name,
             surface: Surface::new(center_m, yaw, pitch, shape),
             texture,
+            luminance_cd_m2: o.luminance_cd_m2,
             extent_m,
         })
     }

@@ -71,6 +71,8 @@ impl View {
 pub enum Shape {
     /// A rectangle of the given width and height in metres.
     Rect { width_m: f64, height_m: f64 },
+    /// A round disc of the given diameter in metres (a lamp head, a headlight).
+    Disc { diameter_m: f64 },
     /// An unbounded plane.
     Plane,
 }
@@ -139,10 +141,18 @@ impl Surface {
         }
         let d = sub(p, self.center_m);
         let local_m = [dot(d, self.u), dot(d, self.v)];
-        if let Shape::Rect { width_m, height_m } = self.shape {
-            if local_m[0].abs() > 0.5 * width_m || local_m[1].abs() > 0.5 * height_m {
-                return None;
+        let inside = match self.shape {
+            Shape::Rect { width_m, height_m } => {
+                local_m[0].abs() <= 0.5 * width_m && local_m[1].abs() <= 0.5 * height_m
             }
+            Shape::Disc { diameter_m } => {
+                let r = 0.5 * diameter_m;
+                local_m[0] * local_m[0] + local_m[1] * local_m[1] <= r * r
+            }
+            Shape::Plane => true,
+        };
+        if !inside {
+            return None;
         }
         Some(Hit {
             t,
@@ -172,6 +182,17 @@ mod tests {
         assert!((hit.local_m[0] - 0.2).abs() < 1e-12 && (hit.local_m[1] + 0.4).abs() < 1e-12);
         assert!(s.intersect([0.0; 3], [0.3, 0.0, 1.0]).is_none());
         assert!(s.intersect([0.0; 3], [0.0, 0.0, -1.0]).is_none());
+    }
+
+    #[test]
+    fn a_disc_is_hit_within_its_radius_only() {
+        let s = Surface::new([0.0, 0.0, 2.0], 0.0, 0.0, Shape::Disc { diameter_m: 1.0 });
+        // Radius 0.5 m at 2 m: tangent 0.25 along an axis, 0.25 / sqrt 2 on the diagonal.
+        assert!(s.intersect([0.0; 3], [0.24, 0.0, 1.0]).is_some());
+        assert!(s.intersect([0.0; 3], [0.0, -0.24, 1.0]).is_some());
+        assert!(s.intersect([0.0; 3], [0.17, 0.17, 1.0]).is_some());
+        // Inside the bounding square, outside the circle.
+        assert!(s.intersect([0.0; 3], [0.2, 0.2, 1.0]).is_none());
     }
 
     #[test]

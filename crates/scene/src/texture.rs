@@ -95,6 +95,81 @@ impl Texture {
     }
 }
 
+impl Texture {
+    /// The colours this texture can show: every colour it returns is one of these or a blend
+    /// of them (value noise and bilinear lookup blend with weights in `0..1`), so the
+    /// brightest of them is the brightest it shows.
+    fn palette(&self) -> impl Iterator<Item = Rgb> + '_ {
+        let (listed, beyond): (&[f32], Option<Rgb>) = match self {
+            Texture::Solid(c) => (c, None),
+            Texture::Checker { colors, .. } | Texture::Noise { colors, .. } => {
+                (colors.as_flattened(), None)
+            }
+            Texture::Raster { raster, beyond, .. } => (
+                &raster.data,
+                match beyond {
+                    Beyond::Color(c) => Some(*c),
+                    Beyond::Repeat => None,
+                },
+            ),
+        };
+        listed
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .chain(beyond)
+    }
+
+    /// The luminance (Rec.709 `Y`, relative to white) of the brightest colour this texture
+    /// shows, and its largest colour component.
+    pub fn peak(&self) -> (f64, f64) {
+        self.palette().fold((0.0, 0.0), |(y, m), c| {
+            let top = c.iter().fold(0.0f32, |a, &v| a.max(v)) as f64;
+            (y.max(crate::luminance::rec709_y(c)), m.max(top))
+        })
+    }
+
+    /// The same texture with every colour multiplied by `k`.
+    pub fn scaled(&self, k: f32) -> Texture {
+        let times = |c: Rgb| c.map(|v| v * k);
+        match self {
+            Texture::Solid(c) => Texture::Solid(times(*c)),
+            Texture::Checker { size_m, colors } => Texture::Checker {
+                size_m: *size_m,
+                colors: colors.map(times),
+            },
+            Texture::Noise {
+                scale_m,
+                seed,
+                octaves,
+                colors,
+            } => Texture::Noise {
+                scale_m: *scale_m,
+                seed: *seed,
+                octaves: *octaves,
+                colors: colors.map(times),
+            },
+            Texture::Raster {
+                raster,
+                origin_m,
+                texel_m,
+                beyond,
+            } => Texture::Raster {
+                raster: Arc::new(RgbRaster {
+                    width: raster.width,
+                    height: raster.height,
+                    data: raster.data.iter().map(|v| v * k).collect(),
+                }),
+                origin_m: *origin_m,
+                texel_m: *texel_m,
+                beyond: match beyond {
+                    Beyond::Color(c) => Beyond::Color(times(*c)),
+                    Beyond::Repeat => Beyond::Repeat,
+                },
+            },
+        }
+    }
+}
+
 fn mix(a: Rgb, b: Rgb, t: f32) -> Rgb {
     [
         a[0] + (b[0] - a[0]) * t,

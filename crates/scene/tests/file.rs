@@ -1,10 +1,10 @@
 //! Scene files: defaults, the shipped examples, and errors that name file, field and value.
 
-use scene::{load, parse, rasterize, Shape};
+use scene::{load, parse, rasterize, Shape, DEFAULT_WHITE_CD_M2};
 use std::path::Path;
 
 fn err(text: &str) -> String {
-    parse(text, "s.toml", "s", Path::new("."))
+    parse(text, "s.toml", "s", Path::new("."), DEFAULT_WHITE_CD_M2)
         .unwrap_err()
         .to_string()
 }
@@ -18,7 +18,7 @@ fn the_shipped_scenes_load_and_have_the_depths_they_promise() {
         ("tilted-plane", 0.79, 1.35),
         ("occluding-bar", 0.5, 2.0),
     ] {
-        let s = load(&root.join(format!("{name}.toml"))).unwrap();
+        let s = load(&root.join(format!("{name}.toml")), DEFAULT_WHITE_CD_M2).unwrap();
         let mut small = s.clone();
         // Depth only needs the centre rays; a coarse view keeps this quick.
         small.supersample = 1;
@@ -50,6 +50,7 @@ fn depth_is_exact_along_the_line_of_sight_on_a_tilted_plane() {
         "t.toml",
         "t",
         Path::new("."),
+        DEFAULT_WHITE_CD_M2,
     )
     .unwrap();
     assert_eq!(s.objects[0].surface.shape, Shape::Plane);
@@ -122,6 +123,7 @@ fn a_chart_texture_has_true_angular_letter_size_at_its_distance() {
         "c.toml",
         "c",
         Path::new("."),
+        DEFAULT_WHITE_CD_M2,
     )
     .unwrap();
     // One line of five letters of logMAR 1.0 (50 arcmin), one letter width apart, so the chart
@@ -158,7 +160,7 @@ fn an_image_texture_is_read_as_srgb_and_stretched_over_the_rect() {
         size_m = [0.1, 0.05]
         texture = { type = "image", path = "tex.png" }
     "#;
-    let s = parse(text, "i.toml", "i", dir.path()).unwrap();
+    let s = parse(text, "i.toml", "i", dir.path(), DEFAULT_WHITE_CD_M2).unwrap();
     let out = rasterize(&s);
     let at = |col: usize| out.rgb[(10 * 40 + col) * 3];
     // A quarter of the way across the rect is inside the left texels, three quarters the right.
@@ -173,7 +175,14 @@ fn an_image_texture_is_read_as_srgb_and_stretched_over_the_rect() {
 /// comment gave a syntax error with an empty message.
 #[test]
 fn a_control_character_in_a_comment_is_named() {
-    let e = parse("# bad \u{0}\n[view]\n", "s.toml", "s", Path::new(".")).unwrap_err();
+    let e = parse(
+        "# bad \u{0}\n[view]\n",
+        "s.toml",
+        "s",
+        Path::new("."),
+        DEFAULT_WHITE_CD_M2,
+    )
+    .unwrap_err();
     assert_eq!(e.field, "line 1");
     assert!(e.message.contains("'\\0'"), "{e}");
 }

@@ -2,7 +2,7 @@
 //! the reference itself against the exact answer at an occluding edge.
 
 use render::{SimulateOptions, Simulator};
-use scene::{load, parse, rasterize, render_reference, ReferenceSettings};
+use scene::{load, parse, rasterize, render_reference, ReferenceSettings, DEFAULT_WHITE_CD_M2};
 use std::path::Path;
 
 /// PSNR (dB) of the layered render against the reference: the simulator every command uses,
@@ -10,7 +10,11 @@ use std::path::Path;
 /// PSFs, as the reference is geometric optics.
 fn layered_vs_reference(scene_name: &str, eye_name: &str) -> f64 {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
-    let s = load(&root.join(format!("{scene_name}.toml"))).unwrap();
+    let s = load(
+        &root.join(format!("{scene_name}.toml")),
+        DEFAULT_WHITE_CD_M2,
+    )
+    .unwrap();
     psnr_of(&s, eye_name)
 }
 
@@ -75,7 +79,14 @@ fn a_thin_near_wire_leaves_no_ghost_on_the_far_wall() {
         distance_m = 5.0
         color = [0.02, 0.02, 0.02]
     "#;
-    let s = parse(text, "wire.toml", "wire", Path::new(".")).unwrap();
+    let s = parse(
+        text,
+        "wire.toml",
+        "wire",
+        Path::new("."),
+        DEFAULT_WHITE_CD_M2,
+    )
+    .unwrap();
     let psnr = psnr_of(&s, "ideal");
     assert!(psnr >= 40.0, "{psnr}");
 }
@@ -110,7 +121,14 @@ fn at_an_occluding_edge_the_reference_sees_around_the_bar_exactly() {
         size_m = [0.01, 1.0]
         color = [0.05, 0.05, 0.05]
     "#;
-    let s = parse(text, "edge.toml", "edge", Path::new(".")).unwrap();
+    let s = parse(
+        text,
+        "edge.toml",
+        "edge",
+        Path::new("."),
+        DEFAULT_WHITE_CD_M2,
+    )
+    .unwrap();
     let eye = optics::presets::preset("ideal").unwrap().eye();
     let got = render_reference(&s, &eye.wavefront, &ReferenceSettings::default());
     let (half_bar, blur) = (0.005 / 0.5, eye.wavefront.pupil_radius_mm() * 1e-3 * 2.0);

@@ -3,7 +3,7 @@
 //! `docs/optics.md` section 2 says.
 
 use optics::Wavefront;
-use scene::{rasterize, render_reference, ReferenceSettings, Scene, View};
+use scene::{rasterize, render_reference, ReferenceSettings, Scene, View, DEFAULT_WHITE_CD_M2};
 use std::path::Path;
 
 /// Fine pixels per output pixel for the expected image, so that splatting the PSF adds no
@@ -23,7 +23,14 @@ fn flat_scene(distance_m: f64, width: usize, height: usize, fov_deg: f64) -> Sce
         texture = {{ type = "noise", scale_m = 0.0015, seed = 4, octaves = 2, colors = [[0.1, 0.2, 0.9], [0.9, 0.7, 0.1]] }}
         "#
     );
-    scene::parse(&text, "test.toml", "flat", Path::new(".")).unwrap()
+    scene::parse(
+        &text,
+        "test.toml",
+        "flat",
+        Path::new("."),
+        DEFAULT_WHITE_CD_M2,
+    )
+    .unwrap()
 }
 
 /// The flat image convolved with the geometric PSF at `D = 1 / distance`, computed from the
@@ -172,7 +179,7 @@ fn a_positive_x_tilt_moves_a_point_to_the_subjects_left() {
         size_m = [1.5, 1.5]
         color = [1, 1, 1]
     "#;
-    let scene = scene::parse(text, "dot.toml", "dot", Path::new(".")).unwrap();
+    let scene = scene::parse(text, "dot.toml", "dot", Path::new("."), DEFAULT_WHITE_CD_M2).unwrap();
     let (c, radius_mm) = (1.0, 1.0);
     let w = Wavefront::new(vec![0.0, 0.0, c], 2.0 * radius_mm, 550.0).unwrap();
     let a_mrad = 2.0 * c / radius_mm;

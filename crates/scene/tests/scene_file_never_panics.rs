@@ -2,6 +2,7 @@
 //! answers with a scene or an error that says something (issue 10). The bounded, every-run
 //! companion of the `scene_toml` cargo-fuzz target, mutating that target's seeds.
 
+use scene::DEFAULT_WHITE_CD_M2;
 use std::path::Path;
 
 use proptest::prelude::*;
@@ -37,7 +38,13 @@ const NO_SUCH_BASE: &str = "/nonexistent-vsi-proptest-base";
 fn parse(bytes: &[u8]) -> Result<scene::Scene, scene::SceneError> {
     // Invalid UTF-8 replaced, so that the bytes still reach the parser.
     let text = String::from_utf8_lossy(bytes);
-    scene::parse(&text, "p.toml", "p", Path::new(NO_SUCH_BASE))
+    scene::parse(
+        &text,
+        "p.toml",
+        "p",
+        Path::new(NO_SUCH_BASE),
+        DEFAULT_WHITE_CD_M2,
+    )
 }
 
 /// One change to a valid file; positions wrap around its length.
