@@ -36,7 +36,8 @@ pub struct Object {
     pub texture: Texture,
     /// The luminance in cd/m2 of its brightest colour when the file gave it
     /// (`luminance_cd_m2`: a lamp, a lit window), `None` for a colour relative to the white.
-    /// The texture is already scaled to it.
+    /// The texture is already scaled to it; the rasterizer samples such objects more finely
+    /// where they are small, so that a lamp keeps its light ([`pinhole`]).
     pub luminance_cd_m2: Option<f64>,
     /// Width and height in metres that texture coordinates are measured against: texture
     /// `(0, 0)` is the surface's top-left corner, `(w/2, h/2)` its centre.

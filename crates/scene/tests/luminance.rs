@@ -1,4 +1,6 @@
-//! Objects and skies given in cd/m2: resolution against the white, and the errors.
+//! Objects and skies given in cd/m2: resolution against the white, the errors, and the light
+//! of small lamps kept through antialiasing (pixel value times pixel solid angle summed over
+//! the image is the lamp's luminance times its solid angle).
 
 use scene::luminance::rec709_y;
 use scene::{parse, rasterize, Scene, SceneImage, Shape, DEFAULT_WHITE_CD_M2};
@@ -168,6 +170,116 @@ fn a_disc_takes_its_diameter() {
     );
     let e = err(&disc("size_m = 0.4\n").replace("disc", "ball"));
     assert!(e.contains("\"disc\"") && e.contains("ball"), "{e}");
+}
+
+/// How close the summed light of a small lamp must come to its luminance times its solid
+/// angle (measured: at most 1.1% over the cases below).
+const FLUX_TOLERANCE: f64 = 0.02;
+
+/// Solid angle of the pixel at `(col, row)`: `p^2 cos^3` of its centre's direction, with `p`
+/// the tangent step (exact to O(p^2) for a pinhole grid).
+fn pixel_solid_angle(s: &Scene, col: usize, row: usize) -> f64 {
+    let p = s.view.tan_per_px();
+    let d = s.view.direction(col as f64 + 0.5, row as f64 + 0.5);
+    p * p / (1.0 + d[0] * d[0] + d[1] * d[1]).powf(1.5)
+}
+
+/// Sum over the image of linear `Y` times pixel solid angle (steradians, linear 1.0 units).
+fn flux(s: &Scene, img: &SceneImage) -> f64 {
+    let mut sum = 0.0;
+    for row in 0..img.height {
+        for col in 0..img.width {
+            sum += rec709_y(px(img, col, row)) * pixel_solid_angle(s, col, row);
+        }
+    }
+    sum
+}
+
+/// A lamp of luminance 1e4 cd/m2 (linear 100) on black: `shape` at `center_m`, tilted.
+fn small_lamp(shape: &str, center_m: [f64; 3], yaw_deg: f64, supersample: usize) -> Scene {
+    scene_at(
+        &format!(
+            "[view]\nfov_deg = 5\nwidth = 48\nheight = 32\nsupersample = {supersample}\n\
+             [[object]]\nname = \"lamp\"\ncenter_m = {center_m:?}\nyaw_deg = {yaw_deg}\n\
+             {shape}\ncolor = [1, 1, 1]\nluminance_cd_m2 = 1e4\n"
+        ),
+        DEFAULT_WHITE_CD_M2,
+    )
+}
+
+#[test]
+fn a_small_lamp_keeps_its_light_through_antialiasing() {
+    let z = 10.0;
+    let probe = small_lamp("shape = \"disc\"\nsize_m = 1", [0.0, 0.0, z], 0.0, 4);
+    let p_m = probe.view.tan_per_px() * z; // one pixel at the lamp's distance
+    let mut worst: f64 = 0.0;
+    for supersample in [1, 4] {
+        for diameter_px in [0.25, 0.4, 0.7, 1.0, 1.6, 3.0, 7.0] {
+            // Sub-pixel positions off the grid, on and off the axis.
+            for (k, offset_px) in [[0.0, 0.0], [0.31, 0.17], [0.5, 0.5], [9.77, -6.4]]
+                .iter()
+                .enumerate()
+            {
+                let d = diameter_px * p_m;
+                let c = [offset_px[0] * p_m, offset_px[1] * p_m, z];
+                let s = small_lamp(
+                    &format!("shape = \"disc\"\nsize_m = {d}"),
+                    c,
+                    0.0,
+                    supersample,
+                );
+                let r = 0.5 * d;
+                let dist2 = c[0] * c[0] + c[1] * c[1] + z * z;
+                // A frontal disc: pi r^2 cos / R^2, cos = z / R (r << R).
+                let omega = std::f64::consts::PI * r * r * z / dist2.powf(1.5);
+                let ratio = flux(&s, &rasterize(&s)) / (100.0 * omega);
+                assert!(
+                    (ratio - 1.0).abs() < FLUX_TOLERANCE,
+                    "disc {diameter_px} px at offset {k}, supersample {supersample}: {ratio}"
+                );
+                worst = worst.max((ratio - 1.0).abs());
+            }
+        }
+    }
+    // A rect turned 60 degrees: its solid angle is its area times cos 60 over z^2.
+    for w_px in [0.5, 2.0] {
+        let (w, h) = (w_px * p_m, 0.8 * p_m);
+        let s = small_lamp(
+            &format!("size_m = [{w}, {h}]"),
+            [0.13 * p_m, 0.41 * p_m, z],
+            60.0,
+            4,
+        );
+        let omega = w * h * 60f64.to_radians().cos() / (z * z);
+        let ratio = flux(&s, &rasterize(&s)) / (100.0 * omega);
+        assert!(
+            (ratio - 1.0).abs() < FLUX_TOLERANCE,
+            "rect {w_px} px: {ratio}"
+        );
+    }
+    eprintln!("worst disc flux error {:.2}%", 100.0 * worst);
+}
+
+#[test]
+fn a_lamp_smaller_than_a_pixel_gives_the_pixel_its_own_depth() {
+    // A 0.4 px lamp at 10 m on a corner of four pixels, before a wall at 100 m: the centre
+    // rays of all four miss it, but its light is most of theirs.
+    let probe = small_lamp("shape = \"disc\"\nsize_m = 1", [0.0, 0.0, 10.0], 0.0, 4);
+    let p_m = probe.view.tan_per_px() * 10.0;
+    let text = format!(
+        "[view]\nfov_deg = 5\nwidth = 48\nheight = 32\n\
+         [[object]]\nname = \"wall\"\ndistance_m = 100\nsize_m = [100, 100]\ncolor = [1, 1, 1]\n\
+         [[object]]\nname = \"lamp\"\nshape = \"disc\"\ndistance_m = 10\nsize_m = {}\n\
+         luminance_cd_m2 = 1e4\n",
+        0.4 * p_m
+    );
+    let s = scene_at(&text, DEFAULT_WHITE_CD_M2);
+    let img = rasterize(&s);
+    for (col, row) in [(23, 15), (24, 15), (23, 16), (24, 16)] {
+        assert_eq!(img.depth_m[row * 48 + col], 10.0, "pixel {col}, {row}");
+    }
+    // Elsewhere the wall keeps its depth.
+    assert_eq!(img.depth_m[10 * 48 + 10], 100.0);
 }
 
 #[test]
