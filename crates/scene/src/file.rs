@@ -6,14 +6,16 @@
 //! width = 480                 # pixels (default 640)
 //! height = 320                # pixels (default 480)
 //! background = [1, 1, 1]      # linear RGB where nothing is hit (default black)
+//! # background_cd_m2 = 0.01   # or its luminance: background then gives only the chromaticity
 //! supersample = 4             # colour samples per pixel per axis (default 4)
 //!
 //! [[object]]
 //! name = "chart"
-//! shape = "rect"              # "rect" (default) or "plane" (unbounded)
+//! shape = "rect"              # "rect" (default), "disc" or "plane" (unbounded)
 //! distance_m = 6.0            # short for center_m = [0, 0, 6]
 //! # center_m = [0.0, 0.0, 6.0]  x to the subject's right, y up, z ahead; metres
 //! size_m = [1.2, 1.0]         # width, height; a chart texture gives its own size when left out
+//! # size_m = 0.4              a disc's diameter
 //! yaw_deg = 0.0               # turn about the vertical axis, positive: right edge away
 //! pitch_deg = 0.0             # tilt about the horizontal axis, positive: top edge away
 //! color = [0.8, 0.2, 0.2]     # solid colour when there is no texture (default white)
@@ -21,32 +23,39 @@
 //! # { type = "checker", size_m = 0.05, colors = [[1,1,1],[0,0,0]] }
 //! # { type = "noise", scale_m = 0.1, seed = 3, octaves = 3, colors = [[0.2,0.2,0.2],[0.6,0.6,0.6]] }
 //! # { type = "image", path = "photo.png" }        relative to the scene file
+//! # luminance_cd_m2 = 20000.0  the surface's luminance: color or texture then gives only the
+//! #                            chromaticity and pattern
 //! ```
 //!
 //! Chart letters have their true angular size as seen from `distance_m` of the texture (default:
 //! the object's own distance from the eye, `Z` of its centre). Colours are linear RGB, each
-//! component at least 0.
+//! component at least 0, relative to the white (linear 1.0 is a surface of the white
+//! luminance the scene is resolved with).
+//!
+//! With `luminance_cd_m2` the colours are scaled so that the brightest colour the texture
+//! shows (a solid colour itself; the brighter of two; a chart's paper or ink; an image's
+//! brightest texel) has Rec.709 luminance `luminance_cd_m2`, then divided by the white: the
+//! file says how bright the lamp is, the white only how the display shows it.
 
 use crate::geometry::{Shape, Surface, View};
-use crate::texture::{Beyond, Rgb, RgbRaster, Texture};
+use crate::luminance;
+use crate::texture::{Rgb, Texture};
 use crate::{Object, Scene};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::path::Path;
+use textures::RawTexture;
 use vsi_io::eye_file::toml_message;
+
+mod textures;
 
 /// Largest output side in pixels.
 pub const MAX_SIDE_PX: usize = 8192;
 /// Largest supersampling factor per axis.
 pub const MAX_SUPERSAMPLE: usize = 16;
-/// Chart texels per output pixel along each axis, at the object's distance: enough that the
-/// bilinear lookup adds no visible blur.
-const CHART_TEXELS_PER_PX: f64 = 2.0;
 const DEFAULT_FOV_DEG: f64 = 20.0;
 const DEFAULT_WIDTH: usize = 640;
 const DEFAULT_HEIGHT: usize = 480;
 const DEFAULT_SUPERSAMPLE: usize = 4;
-const DEFAULT_NOISE_OCTAVES: u32 = 3;
 /// Largest field of view; a pinhole image cannot reach 180 degrees.
 const MAX_FOV_DEG: f64 = 150.0;
 
@@ -77,6 +86,7 @@ struct RawView {
     width: Option<i64>,
     height: Option<i64>,
     background: Option<[f64; 3]>,
+    background_cd_m2: Option<f64>,
     supersample: Option<i64>,
 }
 
@@ -87,42 +97,37 @@ struct RawObject {
     shape: Option<String>,
     center_m: Option<[f64; 3]>,
     distance_m: Option<f64>,
-    size_m: Option<[f64; 2]>,
+    size_m: Option<RawSize>,
     yaw_deg: Option<f64>,
     pitch_deg: Option<f64>,
     color: Option<[f64; 3]>,
     texture: Option<RawTexture>,
+    luminance_cd_m2: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
-enum RawTexture {
-    Checker {
-        size_m: f64,
-        colors: Option<[[f64; 3]; 2]>,
-    },
-    Noise {
-        scale_m: f64,
-        seed: Option<u64>,
-        octaves: Option<u32>,
-        colors: Option<[[f64; 3]; 2]>,
-    },
-    Chart {
-        kind: Option<String>,
-        lines: Option<String>,
-        seed: Option<u64>,
-        distance_m: Option<f64>,
-        labels: Option<bool>,
-        ink: Option<[f64; 3]>,
-        paper: Option<[f64; 3]>,
-    },
-    Image {
-        path: String,
-    },
+/// `size_m`: one number for a disc's diameter, or `[width, height]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number of metres (a disc's diameter) or [width, height] in metres"
+)]
+enum RawSize {
+    Diameter(f64),
+    Sides([f64; 2]),
 }
 
-/// Reads and resolves a scene file; texture paths are relative to its folder.
-pub fn load(path: &Path) -> Result<Scene, SceneError> {
+/// What `shape` asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Rect,
+    Disc,
+    Plane,
+}
+
+/// Reads and resolves a scene file; texture paths are relative to its folder. Luminances in
+/// cd/m2 become linear values relative to `white_cd_m2`, what linear 1.0 stands for
+/// ([`crate::DEFAULT_WHITE_CD_M2`] for the display white).
+pub fn load(path: &Path, white_cd_m2: f64) -> Result<Scene, SceneError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: file.clone(),
@@ -134,12 +139,24 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&text, &file, &name, &base)
+    parse(&text, &file, &name, &base, white_cd_m2)
 }
 
-/// Parses and resolves scene text. `file` names it in errors, `name` becomes the scene's name
-/// and `base` is the folder that image paths are relative to.
-pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, SceneError> {
+/// Parses and resolves scene text. `file` names it in errors, `name` becomes the scene's name,
+/// `base` is the folder that image paths are relative to and `white_cd_m2` the luminance that
+/// linear 1.0 stands for (as in [`load`]).
+pub fn parse(
+    text: &str,
+    file: &str,
+    name: &str,
+    base: &Path,
+    white_cd_m2: f64,
+) -> Result<Scene, SceneError> {
+    let white_cd_m2 = luminance::check_white(white_cd_m2).map_err(|message| SceneError {
+        file: file.into(),
+        field: "(white luminance)".into(),
+        message,
+    })?;
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         // `get`, not indexing: a span that does not fall on a character boundary must not
         // panic, only lose its line number.
@@ -154,7 +171,11 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
             message: toml_message(&e, text),
         }
     })?;
-    let r = Resolver { file, base };
+    let r = Resolver {
+        file,
+        base,
+        white_cd_m2,
+    };
     let v = raw.view.unwrap_or_default();
     let fov_deg = v.fov_deg.unwrap_or(DEFAULT_FOV_DEG);
     if !(fov_deg.is_finite() && fov_deg > 0.0 && fov_deg <= MAX_FOV_DEG) {
@@ -171,7 +192,17 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
         DEFAULT_SUPERSAMPLE,
         MAX_SUPERSAMPLE,
     )?;
-    let background = r.color("view.background", v.background.unwrap_or([0.0; 3]))?;
+    let background = match v.background_cd_m2 {
+        None => r.color("view.background", v.background.unwrap_or([0.0; 3]))?,
+        // A night sky is given by its luminance; its colour, white unless said, is the tint.
+        Some(l) => {
+            let tint = r.color("view.background", v.background.unwrap_or([1.0; 3]))?;
+            match r.absolute("view.background_cd_m2", l, Texture::Solid(tint))? {
+                Texture::Solid(c) => c,
+                _ => unreachable!("a solid colour scales to a solid colour"),
+            }
+        }
+    };
     let view = View {
         width,
         height,
@@ -191,6 +222,7 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
         view,
         supersample,
         background,
+        white_cd_m2,
         objects,
     })
 }
@@ -198,6 +230,7 @@ pub fn parse(text: &str, file: &str, name: &str, base: &Path) -> Result<Scene, S
 struct Resolver<'a> {
     file: &'a str,
     base: &'a Path,
+    white_cd_m2: f64,
 }
 
 impl Resolver<'_> {
@@ -234,6 +267,16 @@ impl Resolver<'_> {
             ));
         }
         Ok([c[0] as f32, c[1] as f32, c[2] as f32])
+    }
+
+    /// `texture` scaled so that its brightest colour has luminance `cd_m2` (the file's value
+    /// at `field`), in linear values relative to the white.
+    fn absolute(&self, field: &str, cd_m2: f64, texture: Texture) -> Result<Texture, SceneError> {
+        let cd_m2 = luminance::check_cd_m2(cd_m2).map_err(|m| self.err(field, m))?;
+        let (peak_y, max_c) = texture.peak();
+        let k = luminance::scale_to(cd_m2, self.white_cd_m2, peak_y, max_c)
+            .map_err(|m| self.err(field, m))?;
+        Ok(texture.scaled(k))
     }
 
     fn positive(&self, field: &str, v: f64, unit: &str) -> Result<f64, SceneError> {
@@ -290,24 +333,43 @@ impl Resolver<'_> {
         };
         let yaw = angle("yaw_deg", o.yaw_deg)?;
         let pitch = angle("pitch_deg", o.pitch_deg)?;
-        let plane = match o.shape.as_deref() {
-            None | Some("rect") => false,
-            Some("plane") => true,
+        let kind = match o.shape.as_deref() {
+            None | Some("rect") => Kind::Rect,
+            Some("disc") => Kind::Disc,
+            Some("plane") => Kind::Plane,
             Some(other) => {
                 return Err(self.err(
                     &at("shape"),
-                    format!("must be \"rect\" or \"plane\", got {other:?}"),
+                    format!("must be \"rect\", \"disc\" or \"plane\", got {other:?}"),
                 ))
             }
         };
-        let size = match o.size_m {
-            Some(s) => {
+        let size = match (o.size_m, kind) {
+            (None, _) => None,
+            (Some(RawSize::Diameter(d)), Kind::Disc) => {
+                let d = self.positive(&at("size_m"), d, "metres")?;
+                Some([d, d])
+            }
+            (Some(RawSize::Sides(s)), Kind::Disc) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    format!("a disc takes its diameter, one number of metres, got {s:?}"),
+                ))
+            }
+            (Some(RawSize::Diameter(d)), _) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    format!(
+                    "must be [width, height] in metres (one number is a disc's diameter), got {d}"
+                ),
+                ))
+            }
+            (Some(RawSize::Sides(s)), _) => {
                 for (k, v) in s.iter().enumerate() {
                     self.positive(&at(&format!("size_m[{k}]")), *v, "metres")?;
                 }
                 Some(s)
             }
-            None => None,
         };
         let z = center_m[2].abs().max(f64::MIN_POSITIVE);
         let (texture, natural) = match o.texture {
@@ -322,198 +384,43 @@ impl Resolver<'_> {
                 self.texture(&at, t, size, z, view)?
             }
         };
-        let extent_m = match (size, natural) {
-            (Some(s), _) => s,
-            (None, Some(n)) => n,
-            (None, None) if plane => [1.0, 1.0],
-            (None, None) => {
+        let extent_m = match (size, natural, kind) {
+            (Some(s), _, _) => s,
+            (None, _, Kind::Disc) => {
+                return Err(self.err(
+                    &at("size_m"),
+                    "missing: a disc needs its diameter in metres".into(),
+                ))
+            }
+            (None, Some(n), _) => n,
+            (None, None, Kind::Plane) => [1.0, 1.0],
+            (None, None, _) => {
                 return Err(self.err(
                     &at("size_m"),
                     "missing: a rect needs [width, height] in metres".into(),
                 ))
             }
         };
-        let shape = if plane {
-            Shape::Plane
-        } else {
-            Shape::Rect {
+        let shape = match kind {
+            Kind::Plane => Shape::Plane,
+            Kind::Disc => Shape::Disc {
+                diameter_m: extent_m[0],
+            },
+            Kind::Rect => Shape::Rect {
                 width_m: extent_m[0],
                 height_m: extent_m[1],
-            }
+            },
+        };
+        let texture = match o.luminance_cd_m2 {
+            Some(l) => self.absolute(&at("luminance_cd_m2"), l, texture)?,
+            None => texture,
         };
         Ok(Object {
             name,
             surface: Surface::new(center_m, yaw, pitch, shape),
             texture,
+            luminance_cd_m2: o.luminance_cd_m2,
             extent_m,
         })
     }
-
-    /// A texture and, for charts, its natural size in metres.
-    fn texture(
-        &self,
-        at: &dyn Fn(&str) -> String,
-        t: RawTexture,
-        size: Option<[f64; 2]>,
-        z_m: f64,
-        view: &View,
-    ) -> Result<(Texture, Option<[f64; 2]>), SceneError> {
-        let two = |f: &str, c: Option<[[f64; 3]; 2]>| -> Result<[Rgb; 2], SceneError> {
-            let c = c.unwrap_or([[1.0; 3], [0.0; 3]]);
-            Ok([self.color(&at(f), c[0])?, self.color(&at(f), c[1])?])
-        };
-        Ok(match t {
-            RawTexture::Checker { size_m, colors } => (
-                Texture::Checker {
-                    size_m: self.positive(&at("texture.size_m"), size_m, "metres")?,
-                    colors: two("texture.colors", colors)?,
-                },
-                None,
-            ),
-            RawTexture::Noise {
-                scale_m,
-                seed,
-                octaves,
-                colors,
-            } => (
-                Texture::Noise {
-                    scale_m: self.positive(&at("texture.scale_m"), scale_m, "metres")?,
-                    seed: seed.unwrap_or(0),
-                    octaves: octaves.unwrap_or(DEFAULT_NOISE_OCTAVES).clamp(1, 12),
-                    colors: two("texture.colors", colors)?,
-                },
-                None,
-            ),
-            RawTexture::Chart {
-                kind,
-                lines,
-                seed,
-                distance_m,
-                labels,
-                ink,
-                paper,
-            } => {
-                let kind: chart::ChartKind =
-                    kind.as_deref().unwrap_or("etdrs").parse().map_err(
-                        |e: chart::ChartError| self.err(&at("texture.kind"), e.to_string()),
-                    )?;
-                let design_m = match distance_m {
-                    Some(d) => self.positive(&at("texture.distance_m"), d, "metres")?,
-                    None => z_m,
-                };
-                let lines = match lines {
-                    Some(l) => Some(
-                        chart::layout::parse_lines(&l)
-                            .map_err(|e| self.err(&at("texture.lines"), e.to_string()))?,
-                    ),
-                    None => None,
-                };
-                // Texels a fraction of an output pixel at the object's distance.
-                let texel_m = view.tan_per_px() * z_m / CHART_TEXELS_PER_PX;
-                let arcmin_per_texel =
-                    (texel_m / design_m).atan() * crate::geometry::ARCMIN_PER_RAD;
-                let width_px = size.map(|s| (s[0] / texel_m).floor() as usize);
-                let spec = chart::ChartSpec {
-                    kind,
-                    arcmin_per_px: arcmin_per_texel,
-                    distance_m: design_m,
-                    lines,
-                    seed: seed.unwrap_or(0),
-                    labels: labels.unwrap_or(true),
-                    width_px,
-                };
-                let drawn =
-                    chart::draw(&spec).map_err(|e| self.err(&at("texture"), e.to_string()))?;
-                let ink = self.color(&at("texture.ink"), ink.unwrap_or([0.0; 3]))?;
-                let paper = self.color(&at("texture.paper"), paper.unwrap_or([1.0; 3]))?;
-                let mut data = Vec::with_capacity(drawn.luminance().len() * 3);
-                for l in drawn.luminance() {
-                    for k in 0..3 {
-                        data.push(ink[k] + (paper[k] - ink[k]) * l);
-                    }
-                }
-                let (cw, ch) = (
-                    drawn.width() as f64 * texel_m,
-                    drawn.height() as f64 * texel_m,
-                );
-                let extent = size.unwrap_or([cw, ch]);
-                let raster = RgbRaster {
-                    width: drawn.width(),
-                    height: drawn.height(),
-                    data,
-                };
-                (
-                    Texture::Raster {
-                        raster: Arc::new(raster),
-                        origin_m: [0.5 * (extent[0] - cw), 0.5 * (extent[1] - ch)],
-                        texel_m: [texel_m; 2],
-                        beyond: Beyond::Color(paper),
-                    },
-                    Some([cw, ch]),
-                )
-            }
-            RawTexture::Image { path } => {
-                let full: PathBuf = self.base.join(&path);
-                let raster = load_image(&full)
-                    .map_err(|e| self.err(&at("texture.path"), format!("{path:?}: {e}")))?;
-                let Some(s) = size else {
-                    return Err(self.err(
-                        &at("size_m"),
-                        "missing: an image texture needs [width, height] in metres".into(),
-                    ));
-                };
-                let texel = [s[0] / raster.width as f64, s[1] / raster.height as f64];
-                (
-                    Texture::Raster {
-                        raster: Arc::new(raster),
-                        origin_m: [0.0, 0.0],
-                        texel_m: texel,
-                        beyond: Beyond::Repeat,
-                    },
-                    None,
-                )
-            }
-        })
-    }
-}
-
-/// sRGB code value (0..1) to linear light (IEC 61966-2-1).
-fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.040_45 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// An image file as linear RGB: 8- and 16-bit files are taken as sRGB-encoded, float files
-/// (EXR) as linear already. Decoded with the limits of every image vsi reads
-/// ([`vsi_io::image_file::MAX_PIXELS`] from the header, a capped allocation), so a small file
-/// claiming a 20000 x 20000 texture fails before it is decoded.
-fn load_image(path: &Path) -> Result<RgbRaster, String> {
-    use vsi_io::image_file::{decode_dynamic, ImageFileError, MAX_PIXELS};
-    // The caller names the file; the message says only what is wrong with it.
-    let img = decode_dynamic(path).map_err(|e| match e {
-        ImageFileError::TooLarge { width, height, .. } => {
-            format!("image is {width} x {height}, more than the {MAX_PIXELS} pixels vsi accepts")
-        }
-        ImageFileError::Format { what, .. } => what,
-        ImageFileError::Io { source, .. } => source.to_string(),
-        other => other.to_string(),
-    })?;
-    let linear_already = matches!(
-        img,
-        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
-    );
-    let rgb = img.to_rgb32f();
-    let (w, h) = rgb.dimensions();
-    let mut data = rgb.into_raw();
-    if !linear_already {
-        data.iter_mut().for_each(|v| *v = srgb_to_linear(*v));
-    }
-    Ok(RgbRaster {
-        width: w as usize,
-        height: h as usize,
-        data,
-    })
 }
