@@ -280,7 +280,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         (CONTACT_REDUCE as f64) * CHART_ARCMIN_PER_PX,
         vsi_io::tonemap::DisplayMap::default(),
     )?;
-    let html = index_html(&rows, &drawn, &street, pull_frames);
+    let night = super::demo_night::night_row(dir)?;
+    let html = index_html(&rows, &drawn, &street, pull_frames, &night);
     vsi_io::write_bytes_atomic(&dir.join("index.html"), html.as_bytes())
         .map_err(|e| anyhow::Error::new(crate::exit::Failure(e.to_string())))?;
     super::output::commit(tx)?;
@@ -368,6 +369,7 @@ fn index_html(
     drawn: &chart::Chart,
     street: &scene::Scene,
     pull_frames: usize,
+    night: &str,
 ) -> String {
     let mut h = String::new();
     let _ = write!(
@@ -446,6 +448,7 @@ reaches about {reach} m and stops there, so the sign and the pole sharpen while 
             sw = street.view.width,
         );
     }
+    h.push_str(night);
     h.push_str("<p class=\"note\">Made by <code>vsi demo</code>.</p></body></html>\n");
     h
 }

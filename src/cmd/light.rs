@@ -9,7 +9,7 @@ use render::adapting::{AdaptedPupil, MAX_WHITE_CD_M2};
 use render::StraylightChoice;
 
 /// Luminance of a linear 1.0 when none is given (cd/m^2): a display's white.
-pub const DEFAULT_LUMINANCE_CD_M2: f64 = 100.0;
+pub const DEFAULT_LUMINANCE_CD_M2: f64 = scene::DEFAULT_WHITE_CD_M2;
 
 /// Light: luminance scale, straylight, starbursts, the observer.
 #[derive(Debug, Clone, Args)]

@@ -4,6 +4,7 @@ pub mod animate;
 pub mod chart;
 pub mod clip;
 pub mod demo;
+pub mod demo_night;
 pub mod display;
 pub mod eye;
 pub mod eye_source;

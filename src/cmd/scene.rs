@@ -179,7 +179,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
             &super::output::sibling(&args.output, "difference"),
         )?;
     }
-    let scene = scene::load(&args.scene, scene::DEFAULT_WHITE_CD_M2)?;
+    let scene = scene::load(&args.scene, args.sim.light.luminance()?)?;
     let view = scene.view;
     let (w, h) = (view.width, view.height);
     let Some(spec) = args.eye.as_deref() else {
