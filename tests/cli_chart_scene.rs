@@ -275,8 +275,9 @@ fn demo_writes_a_gallery_whose_pictures_all_exist() {
         assert!(out.join(name).exists(), "{name} is missing");
         count += 1;
     }
-    // Chart, street and the focus pull, then PSF, chart and street for each of the seven eyes.
-    assert_eq!(count, 3 + 3 * 7);
+    // Chart, street and the focus pull, then PSF, chart and street for each of the seven eyes,
+    // then the night street as drawn and as four eyes see it.
+    assert_eq!(count, 3 + 3 * 7 + 1 + 4);
     // The focus pull is an animated PNG with every frame.
     let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(
         std::fs::File::open(out.join("focus-pull.apng")).unwrap(),
@@ -289,6 +290,8 @@ fn demo_writes_a_gallery_whose_pictures_all_exist() {
         "Aberration-free",
         "Keratoconus",
         "Post-LASIK, night",
+        "Post-LASIK, 6 mm night pupil",
+        "Cataract, with its straylight",
         "RMS",
         "refraction",
     ] {

@@ -223,3 +223,64 @@ fn bad_light_flags_name_the_flag_and_the_value() {
     assert!(run(&["--pupil-mm", "automatic"]).contains("--pupil-mm"));
     assert!(!d.join("o.png").exists());
 }
+
+#[test]
+fn night_street_halos_grow_from_the_3mm_day_pupil_to_the_6mm_night_pupil() {
+    // The demo's night row, measured: the post-LASIK eye on scenes/night-street.toml, the
+    // light around the brightest lamp, 8 to 30 pixels (0.5 to 1.9 degrees) from it.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/night-street.toml");
+    let scene = scene.to_str().unwrap();
+    ok(
+        d,
+        &[
+            "scene",
+            scene,
+            "-o",
+            "sharp.exr",
+            "--depth",
+            "depth.exr",
+            "--quiet",
+        ],
+    );
+    let read = |name: &str| vsi_io::image_file::read_image(&d.join(name)).unwrap();
+    let sharp = read("sharp.exr");
+    let (w, h) = (sharp.width, sharp.height);
+    let g = &sharp.channels[1];
+    let lamp = (0..w * h).max_by(|&a, &b| g[a].total_cmp(&g[b])).unwrap();
+    let (lx, ly) = ((lamp % w) as f64, (lamp / w) as f64);
+    let mut around = Vec::new();
+    for pupil in ["3", "6"] {
+        let out = format!("seen-{pupil}.exr");
+        ok(
+            d,
+            &[
+                "scene",
+                scene,
+                "--eye",
+                "post-lasik",
+                "--pupil-mm",
+                pupil,
+                "--mono",
+                "-o",
+                &out,
+                "--quiet",
+            ],
+        );
+        let seen = read(&out);
+        let halo: f64 = (0..w * h)
+            .filter(|&i| {
+                let r = ((i % w) as f64 - lx).hypot((i / w) as f64 - ly);
+                (8.0..30.0).contains(&r)
+            })
+            .map(|i| seen.channels[1][i] as f64)
+            .sum();
+        around.push(halo);
+    }
+    eprintln!(
+        "light 8 to 30 px around the brightest lamp: 3 mm {:.1}, 6 mm {:.1}",
+        around[0], around[1]
+    );
+    assert!(around[1] > 1.5 * around[0], "{around:?}");
+}
