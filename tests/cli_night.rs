@@ -227,7 +227,8 @@ fn bad_light_flags_name_the_flag_and_the_value() {
 #[test]
 fn night_street_halos_grow_from_the_3mm_day_pupil_to_the_6mm_night_pupil() {
     // The demo's night row, measured: the post-LASIK eye on scenes/night-street.toml, the
-    // light around the brightest lamp, 8 to 30 pixels (0.5 to 1.9 degrees) from it.
+    // light it adds to the sharp scene 8 to 30 pixels (0.5 to 1.9 degrees) around the
+    // brightest lamp.
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/night-street.toml");
@@ -239,7 +240,7 @@ fn night_street_halos_grow_from_the_3mm_day_pupil_to_the_6mm_night_pupil() {
             scene,
             "-o",
             "sharp.exr",
-            "--depth",
+            "--depth-out",
             "depth.exr",
             "--quiet",
         ],
@@ -274,7 +275,7 @@ fn night_street_halos_grow_from_the_3mm_day_pupil_to_the_6mm_night_pupil() {
                 let r = ((i % w) as f64 - lx).hypot((i / w) as f64 - ly);
                 (8.0..30.0).contains(&r)
             })
-            .map(|i| seen.channels[1][i] as f64)
+            .map(|i| (seen.channels[1][i] - g[i]) as f64)
             .sum();
         around.push(halo);
     }
