@@ -334,6 +334,15 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     let image = LinearImage::new(w, h, arcmin, decoded.channels)?;
     // With --pupil-mm auto the steps were checked at the measured pupil; the picture's light
     // now sets the pupil of every frame.
+    let adapted = if common.sim.pupils(1)?[0] == PupilArg::Auto {
+        Some(super::scene::adapted(
+            checked[0].simulator.eye(),
+            &common.sim,
+            &image,
+        )?)
+    } else {
+        None
+    };
     let steps = if common.sim.pupils(1)?[0] == PupilArg::Auto {
         let first = super::scene::adapt(
             Simulator::new(
@@ -360,6 +369,14 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     let bar = FrameBar::new(common.quiet, total);
     let mut writer = out.create(w, h, total)?;
     let optics = steps[0].simulator.optics();
+    let light = serde_json::json!({
+        "luminance_cd_m2": common.sim.light.luminance()?,
+        "straylight": optics.straylight.as_ref().map(|s| s.describe()),
+        "scattered_fraction": optics.scattered_fraction,
+        "starburst": optics.starburst,
+        "pupil_mm": optics.pupil_mm,
+        "pupil_from_light": adapted.as_ref().map(super::light::pupil_json),
+    });
     let (eye, colour) = (
         optics.eye.clone(),
         if optics.channels.len() == 3 {
@@ -381,6 +398,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         "fov_deg": AngularSize::fov_deg_of(arcmin, w),
         "fps": fps,
         "display": out.display_record(),
+        "light": light,
         "seconds_moving": t.seconds,
         "hold_s": t.hold_s,
         "ease": format!("{:?}", t.ease).to_lowercase(),

@@ -45,7 +45,7 @@ pub struct LightArgs {
     )]
     pub pigmentation: Option<f64>,
     /// Add starbursts: the radial streaks that the lens's suture and fibres and the pupil's
-    /// irregular margin diffract around bright lights (docs/night.md has the model).
+    /// irregular margin diffract around bright lights (docs/starburst.md has the model).
     #[arg(long, requires = "eye")]
     pub starburst: bool,
     /// Eyes open, for --pupil-mm auto: 1 or 2.

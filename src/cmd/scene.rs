@@ -22,6 +22,22 @@ pub fn simulator_for(
         .with_context(|| format!("--eye {spec}"))
 }
 
+/// The pupil the light of `picture` sets for `eye` by the light flags of `args`.
+pub fn adapted(
+    eye: &optics::Eye,
+    args: &super::sim_args::SimArgs,
+    picture: &render::LinearImage,
+) -> Result<render::adapting::AdaptedPupil> {
+    let adapting = render::adapting::Adapting::of(picture, args.light.luminance()?);
+    let age = super::light::pupil_age(args.ages(1)?[0]);
+    Ok(render::adapting::adapted_pupil(
+        eye,
+        adapting,
+        age,
+        args.light.eyes()?,
+    ))
+}
+
 /// `sim` again, or with `--pupil-mm auto` a simulator of its eye at the pupil the light of
 /// `picture` sets (said on stderr unless `quiet`, with a warning where the measured pupil
 /// limits it).
@@ -36,9 +52,7 @@ pub fn adapt(
         return Ok(sim);
     }
     let eye = sim.eye().clone();
-    let adapting = render::adapting::Adapting::of(picture, args.light.luminance()?);
-    let age = super::light::pupil_age(args.ages(1)?[0]);
-    let p = render::adapting::adapted_pupil(&eye, adapting, age, args.light.eyes()?);
+    let p = adapted(&eye, args, picture)?;
     if !quiet {
         eprintln!("vsi: {}", super::light::describe_pupil(&p));
         if p.limited_by_measurement {

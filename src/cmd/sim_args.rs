@@ -133,6 +133,15 @@ pub enum PupilArg {
     Auto,
 }
 
+/// `text` with its auto values as the 0 that stands in for them.
+fn numbers_text(text: &str, auto: &[bool]) -> String {
+    text.split(',')
+        .zip(auto)
+        .map(|(v, &a)| if a { "0" } else { v })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 /// `"A"` or `"A,B"` as one value per side (one value serves every side).
 fn per_side(flag: &str, text: &Option<String>, sides: usize) -> Result<Vec<Option<f64>>> {
     let Some(text) = text else {
@@ -165,13 +174,14 @@ impl SimArgs {
             .map(|v| v.trim().eq_ignore_ascii_case("auto"))
             .collect();
         // The numbers are checked as any per-eye value, auto standing in as 0.
-        let numbers: String = text
-            .split(',')
-            .zip(&auto)
-            .map(|(v, &a)| if a { "0" } else { v })
-            .collect::<Vec<_>>()
-            .join(",");
-        let values = per_side("--pupil-mm", &Some(numbers), sides)?;
+        let numbers = numbers_text(text, &auto);
+        // Errors quote the value as typed, auto included.
+        let values = per_side("--pupil-mm", &Some(numbers), sides).map_err(|e| {
+            anyhow!(e.to_string().replace(
+                &format!("{:?}", numbers_text(text, &auto)),
+                &format!("{text:?}")
+            ))
+        })?;
         Ok((0..sides)
             .map(|i| {
                 let a = if auto.len() == 1 { auto[0] } else { auto[i] };
@@ -348,7 +358,9 @@ pub fn flag_error(e: SimulateError) -> anyhow::Error {
         },
         SimulateError::PupilTooLarge { .. } => anyhow!("--pupil-mm: {e}"),
         SimulateError::TooManyPlanes { .. } => anyhow!("--spacing-D: {e}"),
-        SimulateError::Starburst(_) => anyhow!("--starburst: {e}"),
+        SimulateError::Starburst(_) => anyhow!(
+            "--starburst: the picture's pixels are too fine or too few for the starburst model ({e}); give the picture more arcmin per pixel"
+        ),
         _ => anyhow!(e),
     }
 }

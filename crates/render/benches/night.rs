@@ -46,7 +46,10 @@ fn main() {
                 },
             )
             .unwrap();
-            for (k, pass) in ["first (PSFs + layers)", "again (layers)"].iter().enumerate() {
+            for (k, pass) in ["first (PSFs + layers)", "again (layers)"]
+                .iter()
+                .enumerate()
+            {
                 let start = Instant::now();
                 let r = sim.render(&img, &depth, &Silent).unwrap();
                 let total = start.elapsed().as_secs_f64();

@@ -20,7 +20,46 @@ pub const STARBURST_RADIUS_ARCMIN: f64 = 180.0;
 /// clip shows the same streaks.
 pub const STARBURST_SEED: u64 = 3;
 /// Halvings of the radius tried when the FFT a radius needs is beyond the model's cap.
-const RADIUS_TRIES: usize = 4;
+const RADIUS_TRIES: usize = 8;
+
+/// Kernels kept for the whole process: a kernel depends only on the pupil, wavelength,
+/// sampling and reach, so the simulators of an animation's frames (one per frame) share it.
+const KEPT_KERNELS: usize = 12;
+type KernelKey = [u64; 4];
+static KERNELS: std::sync::Mutex<Vec<(KernelKey, StarburstPsf)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// [`kernel`], from the process's cache or computed (and kept).
+pub(crate) fn cached_kernel(
+    pupil_mm: f64,
+    wavelength_nm: f64,
+    arcmin_per_px: f64,
+    picture_radius_arcmin: f64,
+) -> Result<StarburstPsf, StarburstError> {
+    let key = [
+        pupil_mm,
+        wavelength_nm,
+        arcmin_per_px,
+        picture_radius_arcmin,
+    ]
+    .map(f64::to_bits);
+    let lock = || KERNELS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, k)) = lock().iter().find(|(k, _)| *k == key) {
+        return Ok(k.clone());
+    }
+    let k = kernel(
+        pupil_mm,
+        wavelength_nm,
+        arcmin_per_px,
+        picture_radius_arcmin,
+    )?;
+    let mut kept = lock();
+    if kept.len() >= KEPT_KERNELS {
+        kept.remove(0);
+    }
+    kept.push((key, k.clone()));
+    Ok(k)
+}
 
 /// The kernel of one wavelength on `arcmin_per_px` pixels, the radius halved until its FFT
 /// fits, and never wider than the picture needs.
@@ -35,7 +74,7 @@ pub(crate) fn kernel(
     let mut radius = STARBURST_RADIUS_ARCMIN
         .min(picture_radius_arcmin)
         .min(fits)
-        .max(arcmin_per_px);
+        .max(2.0 * arcmin_per_px);
     let mut last = None;
     for _ in 0..RADIUS_TRIES {
         match starburst_psf(

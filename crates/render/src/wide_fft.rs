@@ -21,7 +21,7 @@ fn smooth_len(n: usize) -> usize {
     loop {
         let mut r = m;
         for p in [2, 3, 5] {
-            while r % p == 0 {
+            while r.is_multiple_of(p) {
                 r /= p;
             }
         }
@@ -113,7 +113,7 @@ impl Plan {
                 // A real array's spectrum has real end bins; rounding leaves a trace that the
                 // inverse transform refuses.
                 line[0].im = 0.0;
-                if self.n % 2 == 0 {
+                if self.n.is_multiple_of(2) {
                     line[c - 1].im = 0.0;
                 }
                 self.c2r

@@ -324,7 +324,7 @@ impl Simulator {
         let kernels = o
             .channels
             .iter()
-            .map(|c| crate::starburst::kernel(o.pupil_mm, c.wavelength_nm, arcmin, reach))
+            .map(|c| crate::starburst::cached_kernel(o.pupil_mm, c.wavelength_nm, arcmin, reach))
             .collect::<Result<Vec<_>, _>>()?;
         let kernels = Arc::new(kernels);
         *cache = Some((arcmin.to_bits(), kernels.clone()));
