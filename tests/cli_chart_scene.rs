@@ -114,6 +114,38 @@ fn scene_writes_colour_and_depth_and_the_reference() {
     assert_eq!(png_size(&reference), (160, 120));
 }
 
+/// The night street gives its lights in cd/m2: in an EXR they come out as luminance over the
+/// 100 cd/m2 white, the brightest lamps (1e5 cd/m2) at 1000 and the sky (0.01) at 1e-4, far
+/// beyond the 1.0 a PNG clips at.
+#[test]
+fn scene_night_street_writes_luminance_over_the_white() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/night-street.toml");
+    let out = dir.path().join("night.exr");
+    let depth = dir.path().join("night-depth.exr");
+    vsi()
+        .arg("scene")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--depth-out")
+        .arg(&depth)
+        .assert()
+        .success();
+    let img = image::open(&out).unwrap().to_rgb32f();
+    assert_eq!(img.dimensions(), (640, 360));
+    let y = |p: &image::Rgb<f32>| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+    let (lo, hi) = img
+        .pixels()
+        .map(y)
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    assert!((hi / 1000.0 - 1.0).abs() < 0.01, "brightest {hi}");
+    assert!((lo / 1e-4 - 1.0).abs() < 0.01, "darkest {lo}");
+    assert!(depth.exists());
+}
+
 #[test]
 fn scene_bad_file_exits_2_naming_it() {
     let dir = tempfile::tempdir().unwrap();
