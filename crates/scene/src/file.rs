@@ -197,10 +197,8 @@ pub fn parse(
         // A night sky is given by its luminance; its colour, white unless said, is the tint.
         Some(l) => {
             let tint = r.color("view.background", v.background.unwrap_or([1.0; 3]))?;
-            match r.absolute("view.background_cd_m2", l, Texture::Solid(tint))? {
-                Texture::Solid(c) => c,
-                _ => unreachable!("a solid colour scales to a solid colour"),
-            }
+            let k = r.to_linear("view.background_cd_m2", l, Texture::Solid(tint).peak())?;
+            tint.map(|c| c * k)
         }
     };
     let view = View {
@@ -269,14 +267,11 @@ impl Resolver<'_> {
         Ok([c[0] as f32, c[1] as f32, c[2] as f32])
     }
 
-    /// `texture` scaled so that its brightest colour has luminance `cd_m2` (the file's value
-    /// at `field`), in linear values relative to the white.
-    fn absolute(&self, field: &str, cd_m2: f64, texture: Texture) -> Result<Texture, SceneError> {
+    /// The factor that gives colours whose [`Texture::peak`] is `peak` the luminance `cd_m2`
+    /// (the file's value at `field`) at their brightest, in linear values relative to the white.
+    fn to_linear(&self, field: &str, cd_m2: f64, peak: (f64, f64)) -> Result<f32, SceneError> {
         let cd_m2 = luminance::check_cd_m2(cd_m2).map_err(|m| self.err(field, m))?;
-        let (peak_y, max_c) = texture.peak();
-        let k = luminance::scale_to(cd_m2, self.white_cd_m2, peak_y, max_c)
-            .map_err(|m| self.err(field, m))?;
-        Ok(texture.scaled(k))
+        luminance::scale_to(cd_m2, self.white_cd_m2, peak.0, peak.1).map_err(|m| self.err(field, m))
     }
 
     fn positive(&self, field: &str, v: f64, unit: &str) -> Result<f64, SceneError> {
@@ -359,9 +354,7 @@ impl Resolver<'_> {
             (Some(RawSize::Diameter(d)), _) => {
                 return Err(self.err(
                     &at("size_m"),
-                    format!(
-                    "must be [width, height] in metres (one number is a disc's diameter), got {d}"
-                ),
+                    format!("must be [width, height] in metres (a number is a disc's), got {d}"),
                 ))
             }
             (Some(RawSize::Sides(s)), _) => {
@@ -412,7 +405,7 @@ impl Resolver<'_> {
             },
         };
         let texture = match o.luminance_cd_m2 {
-            Some(l) => self.absolute(&at("luminance_cd_m2"), l, texture)?,
+            Some(l) => texture.scaled(self.to_linear(&at("luminance_cd_m2"), l, texture.peak())?),
             None => texture,
         };
         Ok(Object {
