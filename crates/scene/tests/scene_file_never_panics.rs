@@ -25,11 +25,12 @@ macro_rules! seed {
     };
 }
 
-const SEEDS: [&[u8]; 4] = [
+const SEEDS: [&[u8]; 5] = [
     seed!("minimal.toml"),
     seed!("checker_noise_plane.toml"),
     seed!("small_chart.toml"),
     seed!("occluding-bar.toml"),
+    seed!("night_lamps.toml"),
 ];
 
 /// Image textures are looked up here, a folder that does not exist, so no case reads a file.
