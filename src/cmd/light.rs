@@ -41,7 +41,7 @@ pub struct LightArgs {
         long,
         value_name = "P",
         allow_negative_numbers = true,
-        requires = "straylight"
+        requires = "eye"
     )]
     pub pigmentation: Option<f64>,
     /// Add starbursts: the radial streaks that the lens's suture and fibres and the pupil's
@@ -80,6 +80,9 @@ impl LightArgs {
     /// The straylight of one eye whose age is `age_years` (`--age`, if given).
     pub fn straylight(&self, age_years: Option<f64>) -> Result<StraylightChoice> {
         let Some(text) = &self.straylight else {
+            if self.pigmentation.is_some() {
+                bail!("--pigmentation is for --straylight cie, and no --straylight is given");
+            }
             return Ok(StraylightChoice::Eye);
         };
         let t = text.trim();
