@@ -116,10 +116,9 @@ pub fn night_row(dir: &Path) -> Result<String> {
             img.arcmin_per_px,
             display,
         )?;
-        let _ = write!(
+        let _ = writeln!(
             figures,
-            r#"<figure><img src="night-{key}.png" width="{w}"><figcaption>{label} ({planes} planes)</figcaption></figure>
-"#,
+            r#"<figure><img src="night-{key}.png" width="{w}"><figcaption>{label} ({planes} planes)</figcaption></figure>"#,
             key = e.key,
             label = e.label,
             planes = seen.planes_d.len(),
