@@ -9,8 +9,10 @@
 //! `2 lambda / (pi^2 p theta)` at half-width `theta` (times [`DIFFRACTION_TAIL_MARGIN`]):
 //! that tail falls only as `1 / theta`, so doubling for it would never end. Windows stop at
 //! [`MAX_SIZE`]; what such a window loses is reported, not hidden. A wave PSF brighter than
-//! [`HALO_FLOOR`] of its peak anywhere on its border is doubled too, so that the rings and
-//! halo a lamp shows at night are not cut off.
+//! [`HALO_FLOOR`] of its peak anywhere on its border is doubled once more, so that the rings
+//! and halo a lamp shows at night are not cut off (once: Airy rings fall as `theta^-3`, and a
+//! defocused disc's edge ringing, which falls slower, would otherwise grow windows past what
+//! the wave method affords).
 //!
 //! The cache is keyed by the plane's dioptric distance and the picture's arcmin per pixel;
 //! everything else that shapes a PSF (eye, pupil, wavelengths, accommodation, method, rays) is
@@ -146,6 +148,7 @@ impl PsfCache {
                 window_size(0.5 * pupil_mm * v + slope, arcmin)
             })
             .collect();
+        let mut halo_grown = vec![false; planes_d.len()];
         let mut computed = 0;
         loop {
             let mut todo: Vec<usize> = (0..planes_d.len())
@@ -208,9 +211,15 @@ impl PsfCache {
                     .fold(0.0, f64::max);
                 // A halo brighter than HALO_FLOOR of the peak must not be cut at the border
                 // (a lamp at night shows it); a ray histogram's border is only its noise.
+                // One doubling lowers an Airy ring's border by 8x (rings fall as theta^-3);
+                // more would only chase a defocused disc's slow edge ringing into windows
+                // too large for the wave method.
                 let halo_cut = used == MethodUsed::Wave
+                    && !halo_grown[i]
                     && psfs.iter().any(|p| border_ratio(&p.psf) > HALO_FLOOR);
-                if (lost > PSF_WINDOW_LOSS + tail || halo_cut) && size < MAX_SIZE {
+                let energy_cut = lost > PSF_WINDOW_LOSS + tail;
+                if (energy_cut || halo_cut) && size < MAX_SIZE {
+                    halo_grown[i] |= halo_cut && !energy_cut;
                     sizes[i] = (2 * size + 1).min(MAX_SIZE);
                     continue;
                 }
