@@ -149,6 +149,7 @@ impl PsfCache {
             })
             .collect();
         let mut halo_grown = vec![false; planes_d.len()];
+        let mut halo_fallback: Vec<Option<CachedPlane>> = vec![None; planes_d.len()];
         let mut computed = 0;
         loop {
             let mut todo: Vec<usize> = (0..planes_d.len())
@@ -212,17 +213,21 @@ impl PsfCache {
                 // A halo brighter than HALO_FLOOR of the peak must not be cut at the border
                 // (a lamp at night shows it); a ray histogram's border is only its noise.
                 // One doubling lowers an Airy ring's border by 8x (rings fall as theta^-3);
-                // more would only chase a defocused disc's slow edge ringing into windows
-                // too large for the wave method.
+                // more would only chase a defocused disc's slow edge ringing. A doubling that
+                // would turn the plane geometric (no diffraction at all) keeps the smaller
+                // wave window instead.
+                if used == MethodUsed::Geometric {
+                    if let Some(kept) = halo_fallback[i].take() {
+                        result[i] = Some(kept);
+                        continue;
+                    }
+                }
                 let halo_cut = used == MethodUsed::Wave
+                    && halo_fallback[i].is_none()
                     && !halo_grown[i]
                     && psfs.iter().any(|p| border_ratio(&p.psf) > HALO_FLOOR);
                 let energy_cut = lost > PSF_WINDOW_LOSS + tail;
-                if (energy_cut || halo_cut) && size < MAX_SIZE {
-                    halo_grown[i] |= halo_cut && !energy_cut;
-                    sizes[i] = (2 * size + 1).min(MAX_SIZE);
-                    continue;
-                }
+                let grow = (energy_cut || halo_cut) && size < MAX_SIZE;
                 let mut it = psfs.into_iter().map(|p| p.psf);
                 let psf = if rgb {
                     PlanePsf::Rgb(Box::new(std::array::from_fn(|_| {
@@ -231,7 +236,7 @@ impl PsfCache {
                 } else {
                     PlanePsf::Mono(it.next().expect("one channel"))
                 };
-                result[i] = Some(CachedPlane {
+                let plane = CachedPlane {
                     plane: Arc::new(DepthPlane {
                         diopters: planes_d[i],
                         psf,
@@ -239,7 +244,17 @@ impl PsfCache {
                     method: used,
                     size,
                     energy_lost: lost,
-                });
+                };
+                if grow {
+                    if halo_cut && !energy_cut {
+                        halo_grown[i] = true;
+                        halo_fallback[i] = Some(plane);
+                    }
+                    sizes[i] = (2 * size + 1).min(MAX_SIZE);
+                    continue;
+                }
+                halo_fallback[i] = None;
+                result[i] = Some(plane);
             }
             progress(result.iter().filter(|r| r.is_some()).count());
             if used == MethodUsed::Geometric {
