@@ -280,8 +280,11 @@ fn night_street_halos_grow_from_the_3mm_day_pupil_to_the_6mm_night_pupil() {
         around.push(halo);
     }
     eprintln!(
-        "light 8 to 30 px around the brightest lamp: 3 mm {:.1}, 6 mm {:.1}",
+        "light added 8 to 30 px around the brightest lamp: 3 mm {:.1}, 6 mm {:.1}",
         around[0], around[1]
     );
-    assert!(around[1] > 1.5 * around[0], "{around:?}");
+    // At 3 mm the blur keeps the lamp's light close (the ring even loses a little to the
+    // lamp's own blur beyond 30 px); at 6 mm the halo spreads hundreds of the lamp's units
+    // into it (measured -15.9 and 313).
+    assert!(around[1] > around[0].max(0.0) + 100.0, "{around:?}");
 }
