@@ -335,29 +335,19 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
     // With --pupil-mm auto the steps were checked at the measured pupil; the picture's light
     // now sets the pupil of every frame.
     let adapted = if common.sim.pupils(1)?[0] == PupilArg::Auto {
-        Some(super::scene::adapted(
+        Some(super::light::pupil_from_light(
             checked[0].simulator.eye(),
-            &common.sim,
+            &common.sim.light,
+            common.sim.ages(1)?[0],
             &image,
+            common.quiet,
         )?)
     } else {
         None
     };
-    let steps = if common.sim.pupils(1)?[0] == PupilArg::Auto {
-        let first = super::scene::adapt(
-            Simulator::new(
-                checked[0].simulator.eye(),
-                &common.sim.options(1, Method::Auto)?[0],
-            )
-            .map_err(flag_error)?,
-            &common.sim,
-            Method::Auto,
-            &image,
-            common.quiet,
-        )?;
-        steps(cmd, common, &positions, Some(first.optics().pupil_mm))?
-    } else {
-        checked
+    let steps = match &adapted {
+        Some(p) => steps(cmd, common, &positions, Some(p.pupil_mm))?,
+        None => checked,
     };
     let depth = match (p.depth_flags.distance_m, &p.depth) {
         (Some(m), _) => DepthMap::uniform(w, h, view::flat_diopters(m)? as f32)?,

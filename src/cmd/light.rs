@@ -117,6 +117,30 @@ impl LightArgs {
     }
 }
 
+/// The pupil the light of `picture` sets for `eye` (whose `--age` is `age_years`) by the
+/// light flags, said on stderr unless `quiet`, with a warning where the eye's measured pupil
+/// is smaller than the one that light would open.
+pub fn pupil_from_light(
+    eye: &optics::Eye,
+    light: &LightArgs,
+    age_years: Option<f64>,
+    picture: &render::LinearImage,
+    quiet: bool,
+) -> Result<AdaptedPupil> {
+    let adapting = render::adapting::Adapting::of(picture, light.luminance()?);
+    let p = render::adapting::adapted_pupil(eye, adapting, pupil_age(age_years), light.eyes()?);
+    if !quiet {
+        eprintln!("vsi: eye {:?}: {}", eye.name, describe_pupil(&p));
+        if p.limited_by_measurement {
+            eprintln!(
+                "vsi: warning: eye {:?}: the light ({:.3e} cd/m2 mean) would open the pupil to {:.2} mm, more than the {:.2} mm over which the eye was measured; using {:.2} mm",
+                eye.name, adapting.luminance_cd_m2, p.formula.diameter_mm, p.pupil_mm, p.pupil_mm
+            );
+        }
+    }
+    Ok(p)
+}
+
 /// The age for `--pupil-mm auto`: `--age`, or Watson & Yellott's reference age.
 pub fn pupil_age(age_years: Option<f64>) -> f64 {
     age_years.unwrap_or(REFERENCE_AGE_YEARS)

@@ -22,25 +22,8 @@ pub fn simulator_for(
         .with_context(|| format!("--eye {spec}"))
 }
 
-/// The pupil the light of `picture` sets for `eye` by the light flags of `args`.
-pub fn adapted(
-    eye: &optics::Eye,
-    args: &super::sim_args::SimArgs,
-    picture: &render::LinearImage,
-) -> Result<render::adapting::AdaptedPupil> {
-    let adapting = render::adapting::Adapting::of(picture, args.light.luminance()?);
-    let age = super::light::pupil_age(args.ages(1)?[0]);
-    Ok(render::adapting::adapted_pupil(
-        eye,
-        adapting,
-        age,
-        args.light.eyes()?,
-    ))
-}
-
 /// `sim` again, or with `--pupil-mm auto` a simulator of its eye at the pupil the light of
-/// `picture` sets (said on stderr unless `quiet`, with a warning where the measured pupil
-/// limits it).
+/// `picture` sets ([`super::light::pupil_from_light`]).
 pub fn adapt(
     sim: render::Simulator,
     args: &super::sim_args::SimArgs,
@@ -52,16 +35,7 @@ pub fn adapt(
         return Ok(sim);
     }
     let eye = sim.eye().clone();
-    let p = adapted(&eye, args, picture)?;
-    if !quiet {
-        eprintln!("vsi: {}", super::light::describe_pupil(&p));
-        if p.limited_by_measurement {
-            eprintln!(
-                "vsi: warning: the light would open the pupil to {:.2} mm, more than the {:.2} mm over which eye {:?} was measured; using {:.2} mm",
-                p.formula.diameter_mm, p.pupil_mm, eye.name, p.pupil_mm
-            );
-        }
-    }
+    let p = super::light::pupil_from_light(&eye, &args.light, args.ages(1)?[0], picture, quiet)?;
     let opts = render::SimulateOptions {
         pupil_mm: Some(p.pupil_mm),
         ..args.options(1, default_method)?.remove(0)

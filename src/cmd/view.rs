@@ -12,7 +12,7 @@ use clap::Args;
 use optics::psf::options::{MAX_ARCMIN_PER_PX, MAX_VERGENCE_D};
 use optics::psf::Method;
 use raster::AngularSize;
-use render::adapting::{adapted_pupil, AdaptedPupil, Adapting};
+use render::adapting::AdaptedPupil;
 use render::{DepthMap, LinearImage, SimulateOptions, Simulator};
 use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
 
@@ -224,33 +224,13 @@ impl Eyes {
     /// first frame of a clip), warning (unless `quiet`) where the eye's measured pupil is
     /// smaller than the one that light would open.
     pub fn adapt(&mut self, picture: &LinearImage, sim: &SimArgs, quiet: bool) -> Result<()> {
-        let white = sim.light.luminance()?;
-        let eyes = sim.light.eyes()?;
         let ages = sim.ages(self.simulators.len())?;
-        let adapting = Adapting::of(picture, white);
         for (i, (opts, auto)) in self.options.iter().enumerate() {
             if !auto {
                 continue;
             }
             let eye = self.simulators[i].eye().clone();
-            let p = adapted_pupil(&eye, adapting, super::light::pupil_age(ages[i]), eyes);
-            if !quiet {
-                eprintln!(
-                    "vsi: eye {:?}: {}",
-                    eye.name,
-                    super::light::describe_pupil(&p)
-                );
-            }
-            if p.limited_by_measurement && !quiet {
-                eprintln!(
-                    "vsi: warning: eye {:?}: the light ({:.3e} cd/m2 mean) would open the pupil to {:.2} mm, more than the {:.2} mm over which the eye was measured; using {:.2} mm",
-                    eye.name,
-                    adapting.luminance_cd_m2,
-                    p.formula.diameter_mm,
-                    p.pupil_mm,
-                    p.pupil_mm
-                );
-            }
+            let p = super::light::pupil_from_light(&eye, &sim.light, ages[i], picture, quiet)?;
             let opts = SimulateOptions {
                 pupil_mm: Some(p.pupil_mm),
                 ..opts.clone()
