@@ -36,6 +36,8 @@ enum Command {
     /// Animations of one picture with depth: a focus pull, a pupil, one eye becoming another.
     #[command(subcommand)]
     Animate(cmd::animate::AnimateCommand),
+    /// One HTML page about an eye for the clinic: wavefront, PSF, MTF, the chart it sees, day and night.
+    Report(cmd::clinic::ReportArgs),
     /// Write a gallery of charts and a street scene seen by several eyes, with their PSFs.
     Demo(cmd::demo::DemoArgs),
 }
@@ -62,6 +64,7 @@ fn main() {
         Command::Scene(args) => cmd::scene::run(&args),
         Command::Video(args) => cmd::video::run(&args),
         Command::Animate(c) => cmd::animate::run(&c),
+        Command::Report(args) => cmd::clinic::run(&args),
         Command::Demo(args) => cmd::demo::run(&args),
     };
     if let Err(err) = result {

@@ -2,6 +2,7 @@
 
 pub mod animate;
 pub mod chart;
+pub mod clinic;
 pub mod clip;
 pub mod demo;
 pub mod demo_night;

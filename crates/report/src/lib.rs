@@ -1,6 +1,7 @@
 //! Charts for vsi, drawn with `plotters` and the bundled DejaVu Sans font
 //! (`fonts/DejaVuSans.ttf`, Bitstream Vera licence in `fonts/DejaVuSans-LICENSE.txt`).
 
+pub mod html;
 pub mod psf_plot;
 
 pub use psf_plot::{plot_psf, PlotError};

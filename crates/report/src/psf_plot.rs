@@ -102,8 +102,28 @@ pub fn plot_psf(
     wavelength_nm: f64,
     mtf: &[MtfPoint],
 ) -> Result<(), PlotError> {
+    let png = psf_png(title, psf, w, vergence_d, wavelength_nm, mtf).map_err(|e| match e {
+        PlotError::Draw { message, .. } => PlotError::Draw {
+            path: path.to_path_buf(),
+            message,
+        },
+        other => other,
+    })?;
+    Ok(vsi_io::write_bytes_atomic(path, &png)?)
+}
+
+/// The figure of [`plot_psf`] as PNG bytes (for a page that embeds it).
+pub fn psf_png(
+    title: &str,
+    psf: &Psf,
+    w: &Wavefront,
+    vergence_d: f64,
+    wavelength_nm: f64,
+    mtf: &[MtfPoint],
+) -> Result<Vec<u8>, PlotError> {
     register_font();
-    let err = draw_err(path);
+    let in_memory = PathBuf::from("(PSF figure)");
+    let err = draw_err(&in_memory);
     let mut buf = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
@@ -118,11 +138,17 @@ pub fn plot_psf(
             .map_err(|e| err(e.to_string()))?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
-    let img = image::RgbImage::from_raw(WIDTH, HEIGHT, buf).expect("buffer sized above");
+    encode_png(WIDTH, HEIGHT, buf).map_err(|e| err(e.to_string()))
+}
+
+/// An RGB buffer of `width x height` as PNG bytes.
+pub(crate) fn encode_png(width: u32, height: u32, rgb: Vec<u8>) -> Result<Vec<u8>, String> {
+    let img = image::RgbImage::from_raw(width, height, rgb)
+        .ok_or_else(|| "the picture buffer does not match its size".to_string())?;
     let mut out = Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| err(e.to_string()))?;
-    Ok(vsi_io::write_bytes_atomic(path, &out.into_inner())?)
+        .map_err(|e| e.to_string())?;
+    Ok(out.into_inner())
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
