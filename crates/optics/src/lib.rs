@@ -5,6 +5,7 @@
 
 #![warn(missing_docs)]
 
+pub mod correction;
 pub mod eye;
 pub mod fit;
 pub mod limits;
