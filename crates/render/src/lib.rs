@@ -54,8 +54,8 @@ pub use layers::{default_spacing_d, plan_planes, Rect};
 pub use pipeline::{render, DepthPlane, LayerStats, PlanePsf, RenderSettings, Rendered};
 pub use raster::{linear_to_srgb, srgb_to_linear, DepthMap, ImageError, LinearImage};
 pub use simulator::{
-    Accommodation, Phase, Progress, SimulateError, SimulateOptions, Simulation, Simulator,
-    Spectrum, StraylightChoice,
+    Accommodation, AppliedCorrection, Phase, Progress, SimulateError, SimulateOptions, Simulation,
+    Simulator, Spectrum, StraylightChoice,
 };
 
 /// Inputs the renderer refuses.

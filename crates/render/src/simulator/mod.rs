@@ -19,7 +19,8 @@ use optics::starburst::StarburstPsf;
 use optics::Eye;
 
 pub use options::{
-    Accommodation, ChannelOptics, Optics, SimulateOptions, Spectrum, StraylightChoice,
+    Accommodation, AppliedCorrection, ChannelOptics, Optics, SimulateOptions, Spectrum,
+    StraylightChoice,
 };
 pub use psfs::{HALO_FLOOR, PSF_WINDOW_LOSS};
 
@@ -82,6 +83,9 @@ pub enum SimulateError {
     /// The starburst kernel cannot be computed for this picture's sampling.
     #[error("starburst: {0}")]
     Starburst(#[from] optics::starburst::StarburstError),
+    /// The correction cannot be applied to this eye.
+    #[error("correction: {0}")]
+    Correction(#[from] optics::correction::CorrectionError),
     /// The caller asked the simulation to stop.
     #[error("cancelled")]
     Cancelled,
@@ -246,7 +250,7 @@ impl Simulator {
         })
     }
 
-    /// The eye, as given.
+    /// The eye, as given (uncorrected, over its measured pupil).
     pub fn eye(&self) -> &Eye {
         &self.eye
     }
@@ -296,7 +300,7 @@ impl Simulator {
         let total = planes_d.len();
         progress.update(Phase::Psfs, 0, total);
         self.lock().planes(
-            &self.eye,
+            &self.resolution.eye,
             &self.resolution,
             planes_d,
             arcmin_per_px,

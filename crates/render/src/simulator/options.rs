@@ -6,10 +6,11 @@
 //! PSF method; depth planes `1 arcmin / pupil` apart in diopters; reduced-resolution layers
 //! where they change a sharp edge by at most 1 %; occluding edges matted.
 
+use optics::correction::Correction;
 use optics::psf::chromatic::{refraction_shift_d, RGB_WAVELENGTHS_NM};
 use optics::psf::options::{Resolved, DEFAULT_RAYS, MAX_VERGENCE_D};
 use optics::psf::{ComputeError, Method, PsfOptions, WaveEngine};
-use optics::refraction::{PowerVector, RefractionMethod};
+use optics::refraction::{PowerVector, RefractionMethod, SpheroCylinder};
 use optics::straylight::Straylight;
 use optics::Eye;
 
@@ -91,6 +92,9 @@ pub struct SimulateOptions {
     pub straylight: StraylightChoice,
     /// Add the starburst streaks of the lens's structure ([`optics::starburst`]).
     pub starburst: bool,
+    /// How the eye is corrected, applied over the pupil used before the accommodation rule
+    /// (a corrected myope fixates like an emmetrope; a reading addition focuses near).
+    pub correction: Correction,
 }
 
 /// Which straylight a simulation adds ([`optics::straylight`]).
@@ -120,6 +124,7 @@ impl Default for SimulateOptions {
             wave_engine: WaveEngine::Nyquist,
             straylight: StraylightChoice::Eye,
             starburst: false,
+            correction: Correction::None,
         }
     }
 }
@@ -167,11 +172,26 @@ pub struct Optics {
     pub scattered_fraction: f64,
     /// Starburst streaks added.
     pub starburst: bool,
+    /// The correction applied, and its power at the cornea.
+    pub correction: AppliedCorrection,
+}
+
+/// A correction as a simulator applied it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppliedCorrection {
+    /// The correction asked for (the lens as prescribed, for [`Correction::Lens`]).
+    pub correction: Correction,
+    /// Its power at the cornea over the pupil used, minus-cylinder form (zero when none).
+    pub at_cornea: SpheroCylinder,
+    /// Wavelength at which the eye was refracted (nm): [`FOCUS_WAVELENGTH_NM`].
+    pub refracted_at_nm: f64,
 }
 
 /// The options checked against an eye: the public [`Optics`] and what the PSF engines need.
 pub(crate) struct Resolution {
     pub optics: Optics,
+    /// The eye the PSFs are computed for: the given eye over the pupil used, corrected.
+    pub eye: Eye,
     pub psf_options: PsfOptions,
     pub channels: Vec<Resolved>,
 }
@@ -224,9 +244,27 @@ impl SimulateOptions {
             wave_engine: self.wave_engine,
             ..PsfOptions::default()
         };
-        // Pupil, wavelength and rays first: the fixating eye's refraction needs the pupil.
+        // Pupil, wavelength and rays first: the correction and the fixating eye's refraction
+        // need the pupil. The eye is rescaled to it, then corrected there (a smaller pupil has
+        // another best sphero-cylinder), and everything after sees the corrected eye at its
+        // own pupil.
+        let rescaled = psf_options.resolve(eye).map_err(|e| from_compute(eye, e))?;
+        let pupil_mm = rescaled.wavefront.pupil_diameter_mm();
+        let corrected = self
+            .correction
+            .apply(&rescaled.wavefront, FOCUS_WAVELENGTH_NM)?;
+        let correction = AppliedCorrection {
+            correction: self.correction,
+            at_cornea: corrected.at_cornea.to_sphero_cylinder(),
+            refracted_at_nm: FOCUS_WAVELENGTH_NM,
+        };
+        let measured_pupil_mm = eye.wavefront.pupil_diameter_mm();
+        let eye = &Eye {
+            wavefront: corrected.wavefront,
+            ..eye.clone()
+        };
+        psf_options.pupil_mm = None;
         let relaxed = psf_options.resolve(eye).map_err(|e| from_compute(eye, e))?;
-        let pupil_mm = relaxed.wavefront.pupil_diameter_mm();
         let (accommodation_d, accommodation_from) = self.accommodation_d(eye, &relaxed)?;
         psf_options.accommodation_diopters = accommodation_d;
         let spacing_d = match self.spacing_d {
@@ -260,7 +298,7 @@ impl SimulateOptions {
         let optics = Optics {
             eye: eye.name.clone(),
             pupil_mm,
-            measured_pupil_mm: eye.wavefront.pupil_diameter_mm(),
+            measured_pupil_mm,
             measured_wavelength_nm: measured,
             accommodation_d,
             accommodation_from,
@@ -279,9 +317,11 @@ impl SimulateOptions {
             straylight,
             scattered_fraction: straylight.map_or(0.0, |s| s.scattered_fraction()),
             starburst: self.starburst,
+            correction,
         };
         Ok(Resolution {
             optics,
+            eye: eye.clone(),
             psf_options,
             channels,
         })
