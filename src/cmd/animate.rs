@@ -365,6 +365,7 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
         "scattered_fraction": optics.scattered_fraction,
         "starburst": optics.starburst,
         "pupil_mm": optics.pupil_mm,
+        "correction": super::correct_args::json(&optics.correction),
         "pupil_from_light": adapted.as_ref().map(super::light::pupil_json),
     });
     let (eye, colour) = (

@@ -3,6 +3,7 @@
 pub mod animate;
 pub mod chart;
 pub mod clip;
+pub mod correct_args;
 pub mod demo;
 pub mod demo_night;
 pub mod display;

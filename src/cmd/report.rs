@@ -48,6 +48,11 @@ pub struct EyeReport {
     pub scattered_fraction: f64,
     /// Starburst streaks added.
     pub starburst: bool,
+    /// The correction applied (`--correct`): method, power at the cornea, lens.
+    pub correction: serde_json::Value,
+    /// The correction in words for the summary (absent: uncorrected).
+    #[serde(skip)]
+    pub correction_text: Option<String>,
     /// How the picture's light set the pupil (`--pupil-mm auto` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pupil_from_light: Option<serde_json::Value>,
@@ -99,6 +104,8 @@ impl EyeReport {
             straylight: o.straylight.as_ref().map(|s| s.describe()),
             scattered_fraction: o.scattered_fraction,
             starburst: o.starburst,
+            correction: super::correct_args::json(&o.correction),
+            correction_text: super::correct_args::summary(&o.correction),
             pupil_from_light: adapted.map(super::light::pupil_json),
             seconds_psf: r.seconds_psf,
             seconds_render: r.seconds_layers,
@@ -122,8 +129,12 @@ impl EyeReport {
         } else {
             format!("accommodating {:.2} D", self.accommodation_d)
         };
+        let corrected = self
+            .correction_text
+            .as_ref()
+            .map_or(String::new(), |t| format!(", {t}"));
         format!(
-            "{} ({:.2} mm pupil, {colour}, {focus}; {} planes, {} PSFs)",
+            "{} ({:.2} mm pupil, {colour}, {focus}{corrected}; {} planes, {} PSFs)",
             self.eye,
             self.pupil_mm,
             self.planes_d.len(),

@@ -53,8 +53,10 @@ pub fn seen_by(sim: &render::Simulator, seen: &render::Simulation) -> String {
     } else {
         format!("mono {:.0} nm", o.channels[0].wavelength_nm)
     };
+    let corrected =
+        super::correct_args::summary(&o.correction).map_or(String::new(), |t| format!(", {t}"));
     format!(
-        "{} ({:.2} mm pupil, {colour}, accommodation {:.2} D, {} planes, {} PSFs up to {} px)",
+        "{} ({:.2} mm pupil, {colour}, accommodation {:.2} D{corrected}, {} planes, {} PSFs up to {} px)",
         o.eye,
         o.pupil_mm,
         o.accommodation_d,

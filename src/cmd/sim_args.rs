@@ -119,6 +119,8 @@ pub struct SimArgs {
     #[arg(long, requires = "eye")]
     pub keep_tilt: bool,
     #[command(flatten)]
+    pub correct: super::correct_args::CorrectArgs,
+    #[command(flatten)]
     pub light: super::light::LightArgs,
 }
 
@@ -222,6 +224,7 @@ impl SimArgs {
         };
         let method = self.method.map_or(default_method, Into::into);
         let rays = super::count("--rays", self.rays, MAX_RAYS)?;
+        let correction = self.correct.corrections(sides)?;
         let straylight: Vec<_> = age
             .iter()
             .map(|&a| self.light.straylight(a))
@@ -246,6 +249,7 @@ impl SimArgs {
                 keep_tilt: self.keep_tilt,
                 straylight: straylight[i],
                 starburst: self.light.starburst,
+                correction: correction[i],
                 ..SimulateOptions::default()
             })
             .collect())
@@ -358,6 +362,7 @@ pub fn flag_error(e: SimulateError) -> anyhow::Error {
         },
         SimulateError::PupilTooLarge { .. } => anyhow!("--pupil-mm: {e}"),
         SimulateError::TooManyPlanes { .. } => anyhow!("--spacing-D: {e}"),
+        SimulateError::Correction(_) => anyhow!("--correct: {e}"),
         SimulateError::Starburst(_) => anyhow!(
             "--starburst: the picture's pixels are too fine or too few for the starburst model ({e}); give the picture more arcmin per pixel"
         ),
