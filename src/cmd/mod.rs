@@ -4,6 +4,7 @@ pub mod animate;
 pub mod chart;
 pub mod clinic;
 pub mod clip;
+pub mod correct_args;
 pub mod demo;
 pub mod demo_night;
 pub mod display;
