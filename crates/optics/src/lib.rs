@@ -9,6 +9,7 @@ pub mod eye;
 pub mod fit;
 pub mod limits;
 pub mod morph;
+pub mod objective;
 pub mod ordering;
 pub mod presets;
 pub mod psf;

@@ -8,7 +8,7 @@
 //! Computing PSFs: [`PsfEngine`] (a depth stack, one or three channels) or the one-shot
 //! [`compute_psf`], [`compute_rgb`], [`compute_stack`], with [`PsfOptions`] and a [`Grid`].
 //! Methods: [`geometric`] rays and [`fourier`] optics; [`metrics`] gives encircled energy and
-//! the MTF; [`chromatic`] holds the chromatic eye and Stiles-Crawford apodization. Smaller
+//! the MTF, [`visual`] the visual Strehl ratios and neural sharpness; [`chromatic`] holds the chromatic eye and Stiles-Crawford apodization. Smaller
 //! pupils than measured are rescaled exactly by [`crate::pupil::rescale`].
 
 pub mod chromatic;
@@ -21,6 +21,7 @@ pub mod poly;
 mod pupil_field;
 pub mod smooth;
 pub mod stack;
+pub mod visual;
 
 pub use options::{ComputeError, Grid, Method, MethodUsed, PsfOptions, WaveEngine};
 pub use stack::{

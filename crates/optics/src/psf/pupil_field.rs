@@ -28,7 +28,7 @@ const PEAK_REFINE_ROUNDS: usize = 6;
 const EDGE_SUPERSAMPLE: usize = 8;
 
 /// Fraction of the square sample of side `dx` centred on `(x, y)` inside radius `r`.
-fn coverage(x: f64, y: f64, dx: f64, r: f64) -> f64 {
+pub(crate) fn coverage(x: f64, y: f64, dx: f64, r: f64) -> f64 {
     // Squared distances: this runs for every sample of every engine.
     let rc2 = x * x + y * y;
     let reach = dx * std::f64::consts::FRAC_1_SQRT_2;
