@@ -38,6 +38,8 @@ pub enum EyeCommand {
     Rescale(RescaleArgs),
     /// Write the slopes a Shack-Hartmann sensor would measure on an eye (square lenslets).
     Slopes(SlopesArgs),
+    /// Objective refraction by every method (minimum RMS, paraxial, VSOTF, VSX, NS).
+    Refract(super::refract::RefractArgs),
 }
 
 /// An eye given on the command line: a preset name or an eye file, with the flags that say
@@ -184,6 +186,7 @@ pub fn run(command: EyeCommand) -> Result<()> {
         EyeCommand::FromRx(a) => from_rx(a),
         EyeCommand::Rescale(a) => rescale(a),
         EyeCommand::Slopes(a) => write_slopes(a),
+        EyeCommand::Refract(a) => super::refract::run(a),
     }
 }
 
@@ -256,7 +259,7 @@ fn extrapolation(allow: bool) -> Extrapolation {
 }
 
 /// The eye over `pupil_mm` (when given), warning on extrapolation.
-fn at_pupil(mut eye: Eye, pupil_mm: Option<f64>, allow: bool) -> Result<Eye> {
+pub(super) fn at_pupil(mut eye: Eye, pupil_mm: Option<f64>, allow: bool) -> Result<Eye> {
     if let Some(p) = pupil_mm {
         let p = measured("--pupil-mm", Quantity::PupilMm, p)?;
         let measured = eye.wavefront.pupil_diameter_mm();

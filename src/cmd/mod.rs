@@ -13,6 +13,7 @@ pub mod output;
 pub mod outputs;
 pub mod progress;
 pub mod psf;
+pub mod refract;
 pub mod render;
 pub mod report;
 pub mod scene;

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use optics::psf::metrics::{encircled_energy_radius, radial_mtf};
+use optics::psf::options::MAX_VERGENCE_D;
+use optics::psf::visual::{visual_metrics, VisualMetrics, MAX_FOCUS_POSITIONS};
 use optics::psf::{compute_psf, compute_rgb, ComputedPsf, Grid, Method, PsfOptions};
 use vsi_io::psf_file::{write_psf, PsfFormat};
 
@@ -100,6 +102,49 @@ pub struct PsfArgs {
     /// Also draw the PSF, the wavefront map and the MTF side by side into this PNG.
     #[arg(long, value_name = "OUT.png")]
     pub plot: Option<PathBuf>,
+    /// Tabulate Strehl, VSOTF, VSX and NS at added defocus A to B diopters in steps of STEP
+    /// (added to the object vergence; at most 401 positions).
+    #[arg(
+        long = "through-focus",
+        value_name = "A:B:STEP",
+        allow_hyphen_values = true
+    )]
+    pub through_focus: Option<String>,
+    /// Draw the through-focus curves into this PNG (needs --through-focus).
+    #[arg(long = "through-focus-plot", value_name = "OUT.png")]
+    pub through_focus_plot: Option<PathBuf>,
+}
+
+/// The added defocus positions of `--through-focus A:B:STEP`: A, A + STEP, ... up to B.
+fn focus_positions(text: &str) -> anyhow::Result<Vec<f64>> {
+    let bad = |why: &str| anyhow::anyhow!("--through-focus {text}: {why}");
+    let parts: Vec<&str> = text.split(':').collect();
+    let [a, b, step] = parts.as_slice() else {
+        return Err(bad("expected A:B:STEP, three numbers of diopters"));
+    };
+    let num = |s: &str| -> anyhow::Result<f64> {
+        match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() && v.abs() <= MAX_VERGENCE_D => Ok(v),
+            _ => Err(bad(&format!(
+                "`{s}` is not a number of diopters from -{MAX_VERGENCE_D} to {MAX_VERGENCE_D}"
+            ))),
+        }
+    };
+    let (a, b, step) = (num(a)?, num(b)?, num(step)?);
+    if step <= 0.0 {
+        return Err(bad("STEP must be positive"));
+    }
+    if a > b {
+        return Err(bad("A must not exceed B"));
+    }
+    // Slack so that 0:1:0.1 reaches 1 despite rounding.
+    let count = ((b - a) / step * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
+    if count > MAX_FOCUS_POSITIONS as f64 {
+        return Err(bad(&format!(
+            "{count} positions; at most {MAX_FOCUS_POSITIONS}"
+        )));
+    }
+    Ok((0..count as usize).map(|i| a + i as f64 * step).collect())
 }
 
 fn figures(c: &ComputedPsf) -> serde_json::Value {
@@ -140,6 +185,26 @@ pub fn run(a: PsfArgs) -> anyhow::Result<()> {
     files.output("-o", &a.output)?;
     if let Some(p) = &a.plot {
         files.output("--plot", p)?;
+    }
+    let focus = a
+        .through_focus
+        .as_deref()
+        .map(focus_positions)
+        .transpose()?;
+    if let Some(p) = &a.through_focus_plot {
+        if focus.is_none() {
+            anyhow::bail!(
+                "--through-focus-plot {}: needs --through-focus",
+                p.display()
+            );
+        }
+        if PsfFormat::from_path(p).ok() != Some(PsfFormat::Png) {
+            anyhow::bail!(
+                "--through-focus-plot {}: the plot is written as .png",
+                p.display()
+            );
+        }
+        files.output("--through-focus-plot", p)?;
     }
     let size = super::count("--size", a.size, optics::psf::options::MAX_SIZE)?;
     let rays = super::count("--rays", a.rays, optics::psf::options::MAX_RAYS)?;
@@ -193,9 +258,72 @@ pub fn run(a: PsfArgs) -> anyhow::Result<()> {
         .map_err(|e| Failure(e.to_string()))
         .with_context(|| "writing the plot".to_string())?;
     }
+    // The visual metrics of the main channel: its own wavelength, vergence and pupil.
+    let main_resolved = PsfOptions {
+        wavelength_nm: Some(main.wavelength_nm),
+        ..opts.clone()
+    }
+    .resolve(&eye)?;
+    let mut vergences = vec![main.vergence_d];
+    if let Some(f) = &focus {
+        vergences.extend(f.iter().map(|d| main.vergence_d + d));
+    }
+    let metrics = match visual_metrics(&main_resolved, &vergences) {
+        Ok(m) => Some(m),
+        Err(e) if focus.is_none() => {
+            eprintln!("vsi: warning: no visual metrics: {e}");
+            None
+        }
+        Err(e) => return Err(Failure(format!("--through-focus: {e}")).into()),
+    };
+    let through: Vec<(f64, VisualMetrics)> = match (&focus, &metrics) {
+        (Some(f), Some(m)) => f.iter().copied().zip(m[1..].iter().copied()).collect(),
+        _ => Vec::new(),
+    };
+    if let Some(p) = &a.through_focus_plot {
+        let title = format!(
+            "{}: through focus, pupil {} mm, {} nm",
+            eye.name, main.pupil_mm, main.wavelength_nm
+        );
+        report::plot_through_focus(p, &title, &through)
+            .map_err(|e| Failure(e.to_string()))
+            .with_context(|| "writing the through-focus plot".to_string())?;
+    }
     super::output::commit(tx)?;
+    if !a.json && focus.is_some() {
+        println!(
+            "{:>10} {:>8} {:>8} {:>8} {:>8}",
+            "defocus_D", "strehl", "vsotf", "vsx", "ns"
+        );
+        for (d, m) in &through {
+            println!(
+                "{:>10.3} {:>8.4} {:>8.4} {:>8.4} {:>8.4}",
+                d, m.strehl, m.vsotf, m.vsx, m.ns
+            );
+        }
+    }
     if a.json {
         let mut v = figures(main);
+        let at = metrics.as_ref().map(|m| m[0]);
+        v["vsotf"] = at.map(|m| m.vsotf).into();
+        v["vsx"] = at.map(|m| m.vsx).into();
+        v["ns"] = at.map(|m| m.ns).into();
+        if focus.is_some() {
+            v["through_focus"] = through
+                .iter()
+                .map(|(d, m)| {
+                    serde_json::json!({
+                        "defocus_D": d,
+                        "vergence_D": main.vergence_d + d,
+                        "strehl": m.strehl,
+                        "vsotf": m.vsotf,
+                        "vsx": m.vsx,
+                        "ns": m.ns,
+                    })
+                })
+                .collect::<Vec<_>>()
+                .into();
+        }
         v["eye"] = eye.name.clone().into();
         v["output"] = a.output.display().to_string().into();
         if a.rgb {
