@@ -9,15 +9,15 @@
 //! - [`Correction::SphCyl`] removes the eye's objective refraction over the pupil used, taken
 //!   at the wavelength the eye is refracted at (the caller's, 555 nm in vsi): the eye's
 //!   refraction at that wavelength is its refraction at the measurement wavelength plus the
-//!   chromatic-eye shift [`refraction_shift_d`], so that a pure sphero-cylindrical eye measured
+//!   chromatic-eye shift ([`crate::psf::chromatic::refraction_shift_d`]), so that a pure sphero-cylindrical eye measured
 //!   at any wavelength is exactly emmetropic at the refraction wavelength afterwards.
 //! - [`Correction::Lens`] applies a prescription worn `vertex_mm` in front of the cornea (12 mm
 //!   for spectacles, 0 for contact lenses). A thin lens of power `F` at distance `d` (m) acts
 //!   at the cornea as `F / (1 - d F)`; a sphero-cylinder is converted per principal meridian
 //!   and put back together. A reading addition adds to the sphere at the lens plane.
 
-use crate::psf::chromatic::refraction_shift_d;
-use crate::refraction::{PowerVector, RefractionMethod, SpheroCylinder};
+use crate::objective::{objective_refraction, ObjectiveMethod};
+use crate::refraction::{PowerVector, SpheroCylinder};
 use crate::wavefront::{Wavefront, WavefrontError};
 use crate::zernike::Mode;
 
@@ -52,6 +52,9 @@ pub enum CorrectionError {
         /// The range it must be in, in words.
         range: String,
     },
+    /// The objective refraction could not be computed.
+    #[error(transparent)]
+    Refraction(#[from] crate::objective::ObjectiveError),
     /// The corrected wavefront is not a wavefront (a coefficient out of range).
     #[error(transparent)]
     Wavefront(#[from] WavefrontError),
@@ -158,13 +161,17 @@ impl Lens {
     }
 }
 
-/// The eye's objective sphero-cylindrical refraction over the wavefront's own pupil, at the
-/// measurement wavelength: for now the minimum-RMS (second-order Zernike) refraction.
-/// Every `sphcyl` correction goes through this one function, so the coordinator can switch it
-/// to the refraction that maximises the visual Strehl (VSOTF) when that lands in
-/// [`crate::refraction`].
-pub fn objective_sphcyl(wavefront: &Wavefront) -> PowerVector {
-    PowerVector::from_wavefront(wavefront, RefractionMethod::Zernike)
+/// The eye's objective sphero-cylindrical refraction over the wavefront's own pupil, refracted
+/// at `refract_at_nm`: the correction that maximises the visual Strehl ratio (VSOTF,
+/// [`crate::objective`]). Thibos, Hong, Bradley & Applegate (J Vis 2004) found the metric
+/// refractions closer to the subjective one than the minimum-RMS refraction in eyes with
+/// higher-order aberrations, where the least-squares sphere is pulled by coma and spherical
+/// aberration; for a pure sphero-cylindrical eye every method gives the same.
+pub fn objective_sphcyl(
+    wavefront: &Wavefront,
+    refract_at_nm: f64,
+) -> Result<PowerVector, CorrectionError> {
+    Ok(objective_refraction(wavefront, refract_at_nm, ObjectiveMethod::Vsotf)?.power)
 }
 
 /// `wavefront - Z(at_cornea)`: the second-order terms of the lens taken off the eye's.
@@ -210,14 +217,7 @@ impl Correction {
                     },
                 })
             }
-            Correction::SphCyl => {
-                let measured = objective_sphcyl(wavefront);
-                PowerVector {
-                    m_d: measured.m_d
-                        + refraction_shift_d(refract_at_nm, wavefront.wavelength_nm()),
-                    ..measured
-                }
-            }
+            Correction::SphCyl => objective_sphcyl(wavefront, refract_at_nm)?,
             Correction::Lens(lens) => PowerVector::from_sphero_cylinder(lens.at_cornea()),
         };
         Ok(Corrected {

@@ -1,5 +1,21 @@
 use super::*;
-use crate::refraction::wavefront_from_rx;
+use crate::psf::chromatic::refraction_shift_d;
+use crate::refraction::{wavefront_from_rx, RefractionMethod};
+
+/// The exact second-order refraction, for eyes without higher orders.
+fn second_order(w: &Wavefront) -> PowerVector {
+    PowerVector::from_wavefront(w, RefractionMethod::Zernike)
+}
+
+/// How far a searched refraction may land from the exact one (D): twice the search's stopping
+/// tolerance.
+const SEARCH_D: f64 = 2.0 * crate::objective::SEARCH_TOLERANCE_D;
+/// Residual RMS that a refraction `SEARCH_D` off leaves over a 6 mm pupil (um): the defocus
+/// coefficient `r^2 dM / (4 sqrt 3)` and as much again of astigmatism.
+const SEARCH_RMS_UM: f64 = 2.0 * 9.0 * SEARCH_D / 6.93;
+/// Leftover sphero-cylinder a second search may find in an eye already corrected (D): the
+/// visual Strehl of keratoconus is flat near its peak.
+const RESEARCH_D: f64 = 0.05;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
@@ -32,13 +48,17 @@ fn sphcyl_leaves_a_pure_sphero_cylinder_emmetropic_at_the_refraction_wavelength(
         let w = wavefront_from_rx(rx(-3.0, -1.5, 12.0), 6.0, measured_nm).unwrap();
         let c = Correction::SphCyl.apply(&w, 555.0).unwrap();
         let seen = at_wavelength(&c.wavefront, 555.0);
-        assert!(seen.rms_um() < 1e-12, "{measured_nm} nm: {}", seen.rms_um());
+        assert!(
+            seen.rms_um() < SEARCH_RMS_UM,
+            "{measured_nm} nm: {}",
+            seen.rms_um()
+        );
         // The correction is the eye's 555 nm refraction: more myopic than measured in the
         // infrared, less in the blue.
         let want = -3.0 - 0.75 + refraction_shift_d(555.0, measured_nm);
-        assert!(close(c.at_cornea.m_d, want, 1e-12), "{:?}", c.at_cornea);
+        assert!(close(c.at_cornea.m_d, want, SEARCH_D), "{:?}", c.at_cornea);
         let s = c.at_cornea.to_sphero_cylinder();
-        assert!(close(s.cylinder_d, -1.5, 1e-12) && close(s.axis_deg, 12.0, 1e-9));
+        assert!(close(s.cylinder_d, -1.5, 2.0 * SEARCH_D) && close(s.axis_deg, 12.0, 1.0));
     }
 }
 
@@ -50,8 +70,13 @@ fn sphcyl_keeps_the_higher_orders() {
     for j in 6..w.coefficients_um().len() {
         assert_eq!(c.wavefront.coefficient_um(j), w.coefficient_um(j), "j={j}");
     }
-    let left = objective_sphcyl(&at_wavelength(&c.wavefront, 555.0));
-    assert!(left.m_d.abs() < 1e-12 && left.j0_d.abs() < 1e-12 && left.j45_d.abs() < 1e-12);
+    let left = objective_sphcyl(&c.wavefront, 555.0).unwrap();
+    assert!(
+        left.m_d.abs() < RESEARCH_D
+            && left.j0_d.abs() < RESEARCH_D
+            && left.j45_d.abs() < RESEARCH_D,
+        "{left:?}"
+    );
     assert!(close(
         c.wavefront.rms_higher_order_um(),
         w.rms_higher_order_um(),
@@ -70,7 +95,7 @@ fn a_contact_lens_of_the_eyes_own_prescription_is_the_sphcyl_correction() {
         assert!(close(
             by_lens.wavefront.coefficient_um(j),
             by_sphcyl.wavefront.coefficient_um(j),
-            1e-12
+            SEARCH_RMS_UM
         ));
     }
     assert!(by_lens.wavefront.rms_um() < 1e-12);
@@ -113,12 +138,12 @@ fn a_reading_addition_leaves_the_eye_focused_near() {
     let c = Correction::Lens(lens).apply(&emmetrope, 555.0).unwrap();
     assert!(close(c.at_cornea.m_d, 2.0, 1e-12));
     // The eye behind +2 D is a 2 D myope: in focus at 50 cm.
-    assert!(close(objective_sphcyl(&c.wavefront).m_d, -2.0, 1e-12));
+    assert!(close(second_order(&c.wavefront).m_d, -2.0, 1e-12));
     // A -2 D myope with its distance prescription and a 2.5 D addition is focused at 40 cm.
     let myope = wavefront_from_rx(rx(-2.0, 0.0, 0.0), 4.0, 555.0).unwrap();
     let lens = Lens::new(rx(-2.0, 0.0, 0.0), 0.0, 2.5).unwrap();
     let c = Correction::Lens(lens).apply(&myope, 555.0).unwrap();
-    assert!(close(objective_sphcyl(&c.wavefront).m_d, -2.5, 1e-12));
+    assert!(close(second_order(&c.wavefront).m_d, -2.5, 1e-12));
     // At the spectacle plane the addition is carried to the cornea with the sphere.
     let at_12 = Lens::new(rx(-2.0, 0.0, 0.0), 12.0, 2.5)
         .unwrap()
