@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use optics::correction::Correction;
+use optics::objective::{objective_refraction, ObjectiveMethod, ObjectiveRefraction};
 use optics::psf::metrics::radial_mtf;
 use optics::psf::{compute_psf, Grid, PsfOptions};
 use optics::zernike::Mode;
@@ -91,7 +93,11 @@ struct EyeFindings {
     pupil_mm: f64,
     rms_by_order: Vec<(u32, f64)>,
     psf_png: Vec<u8>,
+    refractions: Vec<ObjectiveRefraction>,
+    /// The best correction in words (`corrected: sphcyl -2.27 -0.46 x 19`).
+    correction_text: String,
     chart_png: Vec<u8>,
+    corrected_chart_png: Vec<u8>,
     day_png: Vec<u8>,
     day_pupil_mm: f64,
     night_png: Vec<u8>,
@@ -222,10 +228,16 @@ fn png(image: &render::LinearImage, display: DisplayMap) -> Result<Vec<u8>> {
     .map_err(|e| anyhow::anyhow!("encoding a picture of the report: {e}"))
 }
 
-/// The simulator of `eye` at `pupil_mm` for the report's pictures.
-fn simulator(eye: &Eye, pupil_mm: f64, age: Option<f64>) -> Result<render::Simulator> {
+/// The simulator of `eye` at `pupil_mm` for the report's pictures, corrected by `correction`.
+fn simulator(
+    eye: &Eye,
+    pupil_mm: f64,
+    age: Option<f64>,
+    correction: Correction,
+) -> Result<render::Simulator> {
     let opts = SimulateOptions {
         pupil_mm: Some(pupil_mm),
+        correction,
         accommodation: render::Accommodation::Fixate {
             distance_m: f64::INFINITY,
             age_years: age,
@@ -271,7 +283,7 @@ fn street(
         optics::pupil_light::Eyes::Two,
     );
     let pupil_mm = p.pupil_mm.min(max_pupil_mm);
-    let sim = simulator(eye, pupil_mm, age)?;
+    let sim = simulator(eye, pupil_mm, age, Correction::SphCyl)?;
     let seen = sim
         .render(&linear, &depth, &render::simulator::Silent)
         .map_err(super::sim_args::flag_error)?;
@@ -303,11 +315,25 @@ fn findings(eye: Eye, a: &ReportArgs, chart: &chart::Chart) -> Result<EyeFinding
         &radial_mtf(&psf.psf),
     )
     .map_err(|e| Failure(e.to_string()))?;
+    let refractions = ObjectiveMethod::ALL
+        .iter()
+        .map(|&m| objective_refraction(&resolved.wavefront, FIGURE_WAVELENGTH_NM, m))
+        .collect::<Result<Vec<_>, _>>()?;
     let (image, depth) = super::chart::chart_image(chart)?;
-    let seen = simulator(&eye, pupil_mm, a.age)?
-        .render(&image, &depth, &render::simulator::Silent)
-        .map_err(super::sim_args::flag_error)?;
-    let chart_png = png(&seen.image, DisplayMap::default())?;
+    let mut charts = Vec::new();
+    let mut correction_text = String::new();
+    for correction in [Correction::None, Correction::SphCyl] {
+        let sim = simulator(&eye, pupil_mm, a.age, correction)?;
+        if let Some(t) = super::correct_args::summary(&sim.optics().correction) {
+            correction_text = t;
+        }
+        let seen = sim
+            .render(&image, &depth, &render::simulator::Silent)
+            .map_err(super::sim_args::flag_error)?;
+        charts.push(png(&seen.image, DisplayMap::default())?);
+    }
+    let corrected_chart_png = charts.pop().expect("two charts");
+    let chart_png = charts.pop().expect("two charts");
     let (day_png, day_pupil_mm) = street(
         &eye,
         DAY_TOML,
@@ -340,12 +366,20 @@ fn findings(eye: Eye, a: &ReportArgs, chart: &chart::Chart) -> Result<EyeFinding
         eye,
         pupil_mm,
         psf_png,
+        refractions,
+        correction_text,
         chart_png,
+        corrected_chart_png,
         day_png,
         day_pupil_mm,
         night_png,
         night_pupil_mm,
     })
+}
+
+/// `-2.25`: diopters with two decimals and their sign.
+fn d(v: f64) -> String {
+    format!("{:+.2}", v + 0.0)
 }
 
 /// The page.
@@ -425,6 +459,41 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
         .collect();
     page.table(&header_refs, &rows);
 
+    page.heading(2, "Objective refraction");
+    page.note(&format!(
+        "The spectacle prescription (minus cylinder, corneal plane) each method finds over the report's pupil, refracted at {FIGURE_WAVELENGTH_NM} nm: minimum RMS (second-order Zernike terms), paraxial curvature (Seidel terms of every order), and the lens that maximises the visual Strehl ratio in the frequency domain (VSOTF), in the spatial domain (VSX), or the neural sharpness (NS), after Thibos, Hong, Bradley & Applegate (J Vis 2004). Methods agree for an eye without higher-order aberrations; where they differ, the metric methods are nearer a subjective refraction. The best-corrected pictures below use the VSOTF lens."
+    ));
+    for f in all {
+        if all.len() > 1 {
+            page.heading(3, &f.eye.name);
+        }
+        let rows: Vec<Vec<String>> = f
+            .refractions
+            .iter()
+            .map(|r| {
+                vec![
+                    r.method.name().to_string(),
+                    d(r.rx.sphere_d),
+                    d(r.rx.cylinder_d),
+                    format!("{:.0}", r.rx.axis_deg),
+                    d(r.power.m_d),
+                    r.metric.map_or("-".into(), |v| format!("{v:.3}")),
+                ]
+            })
+            .collect();
+        page.table(
+            &[
+                "method",
+                "sphere (D)",
+                "cylinder (D)",
+                "axis (deg)",
+                "M (D)",
+                "metric at its best",
+            ],
+            &rows,
+        );
+    }
+
     page.heading(2, "The eye chart");
     page.note(&format!(
         "An ETDRS chart at {} m ({} to {} logMAR; {} x {} px at {} arcmin per pixel), in colour, each eye relaxed for distance (a young eye accommodates what it can).",
@@ -441,21 +510,33 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
         chart.arcmin_per_px(),
         [0, 1, 2].map(|_| chart.luminance().to_vec()),
     )?;
-    let mut pics = vec![Picture {
+    let pics = vec![Picture {
         png: png(&sharp, DisplayMap::default())?,
         caption: "The chart as printed".into(),
         width_px: Some(SHOWN_WIDTH_PX),
     }];
-    pics.extend(all.iter().map(|f| Picture {
-        png: f.chart_png.clone(),
-        caption: format!("As {} sees it ({} mm pupil)", f.eye.name, f.pupil_mm),
-        width_px: Some(SHOWN_WIDTH_PX),
-    }));
     page.pictures(&pics);
+    for f in all {
+        page.pictures(&[
+            Picture {
+                png: f.chart_png.clone(),
+                caption: format!(
+                    "As {} sees it uncorrected ({} mm pupil)",
+                    f.eye.name, f.pupil_mm
+                ),
+                width_px: Some(SHOWN_WIDTH_PX),
+            },
+            Picture {
+                png: f.corrected_chart_png.clone(),
+                caption: format!("{}, best-corrected ({})", f.eye.name, f.correction_text),
+                width_px: Some(SHOWN_WIDTH_PX),
+            },
+        ]);
+    }
 
     page.heading(2, "By day and by night");
     page.note(&format!(
-        "The same street by day (white at {DAY_WHITE_CD_M2} cd/m2) and at night (lamps and headlights of 10^4 to 10^5 cd/m2 on a dark road, shown through a filmic tone map at +{NIGHT_EXPOSURE_EV} EV). The pupil is the one the light sets (Watson & Yellott 2012; at night, that of the lit road at {NIGHT_ADAPTING_CD_M2} cd/m2), at most the measured pupil; the eye's straylight is included where it is known."
+        "The same street by day (white at {DAY_WHITE_CD_M2} cd/m2) and at night (lamps and headlights of 10^4 to 10^5 cd/m2 on a dark road, shown through a filmic tone map at +{NIGHT_EXPOSURE_EV} EV). The pupil is the one the light sets (Watson & Yellott 2012; at night, that of the lit road at {NIGHT_ADAPTING_CD_M2} cd/m2), at most the measured pupil; the eye's straylight is included where it is known. The eye wears its best sphero-cylindrical correction (the VSOTF lens), so what remains is what glasses cannot fix."
     ));
     for f in all {
         page.pictures(&[

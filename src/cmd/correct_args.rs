@@ -113,6 +113,8 @@ fn lens_error(e: CorrectionError, rx: &str) -> anyhow::Error {
             anyhow!("{flag}: {e}")
         }
         CorrectionError::Wavefront(_) => anyhow!("--rx {rx:?}: {e}"),
+        // Only sphcyl refracts, and it takes no lens.
+        CorrectionError::Refraction(_) => anyhow!("--correct sphcyl: {e}"),
     }
 }
 
