@@ -25,6 +25,8 @@ enum Command {
     Eye(cmd::eye::EyeCommand),
     /// Compute an eye's object-space point spread function.
     Psf(cmd::psf::PsfArgs),
+    /// Predicted letter acuity (logMAR) of an eye, optionally through focus.
+    Acuity(cmd::acuity::AcuityArgs),
     /// The picture an eye sees of an image with depth.
     Render(Box<cmd::render::RenderArgs>),
     /// Draw an eye chart at its true angular size, with its depth.
@@ -57,6 +59,7 @@ fn main() {
     let result: anyhow::Result<()> = match cli.command {
         Command::Eye(c) => cmd::eye::run(c),
         Command::Psf(args) => cmd::psf::run(args),
+        Command::Acuity(args) => cmd::acuity::run(&args),
         Command::Render(args) => cmd::render::run(&args),
         Command::Chart(args) => cmd::chart::run(&args),
         Command::Scene(args) => cmd::scene::run(&args),

@@ -470,7 +470,8 @@ fn threshold(
     let mut below = None;
     let mut bracket = None;
     for i in 0..=steps {
-        let l = MIN_LOGMAR + i as f64 * SWEEP_STEP_LOGMAR;
+        // Rounded to a millionth so that the sweep's sizes print as the decimals they are.
+        let l = ((MIN_LOGMAR + i as f64 * SWEEP_STEP_LOGMAR) * 1e6).round() / 1e6;
         let p = eval(l);
         if p >= criterion {
             bracket = Some((below, (l, p)));

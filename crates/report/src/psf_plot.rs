@@ -16,8 +16,8 @@ use optics::{Psf, Wavefront};
 use plotters::prelude::*;
 
 /// The bundled font (DejaVu Sans, Bitstream Vera licence).
-static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(crate) static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+pub(crate) const FAMILY: &str = "sans-serif";
 /// Picture size in pixels.
 const WIDTH: u32 = 1800;
 const HEIGHT: u32 = 600;
@@ -39,7 +39,7 @@ pub enum PlotError {
 
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER.call_once(|| {
         // The bytes are a valid TrueType font checked into the repository.
         let _ = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT);
@@ -84,7 +84,7 @@ fn diffraction_mtf(v: f64) -> f64 {
     }
 }
 
-fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
+pub(crate) fn draw_err(path: &Path) -> impl Fn(String) -> PlotError + '_ {
     move |message| PlotError::Draw {
         path: path.to_path_buf(),
         message,
