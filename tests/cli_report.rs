@@ -73,7 +73,15 @@ fn keratoconus_report_is_one_file_that_a_browser_renders() {
     for e in EXTERNAL {
         assert!(!html.contains(e), "external reference {e:?} in the report");
     }
-    for section in ["Wavefront", "RMS", "eye chart", "By day and by night"] {
+    assert!(html.contains("predicted logMAR"), "no predicted acuity");
+    for section in [
+        "Wavefront",
+        "RMS",
+        "Objective refraction",
+        "Predicted acuity",
+        "eye chart",
+        "By day and by night",
+    ] {
         assert!(html.contains(section), "section {section:?} missing");
     }
     if let Some((stderr, pdf, png)) = chromium(&out, dir.path()) {

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use acuity::{predict, Acuity, AcuityError, AcuityOptions, RangeLimit};
-use optics::correction::Correction;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use optics::correction::Correction;
 use optics::psf::ComputeError;
 use optics::Eye;
 use rayon::prelude::*;
@@ -247,7 +247,8 @@ pub fn run(a: &AcuityArgs) -> Result<()> {
             main.psf.wavelength_nm,
             distance_text(a.distance_m)
         );
-        report::plot_acuity_through_focus(p, &title, &points).map_err(|e| Failure(e.to_string()))?;
+        report::plot_acuity_through_focus(p, &title, &points)
+            .map_err(|e| Failure(e.to_string()))?;
     }
     if a.json {
         let mut v = logmar_json(&main);

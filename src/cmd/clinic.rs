@@ -51,6 +51,11 @@ const ARCMIN_PER_D_MM: f64 = 180.0 * 60.0 / std::f64::consts::PI / 1000.0;
 const PSF_WINDOW_MARGIN: f64 = 2.0;
 /// Finest and coarsest PSF pixels of the figure (arcmin).
 const PSF_ARCMIN_RANGE: (f64, f64) = (0.1, 2.0);
+/// Defocus range of the acuity curve (D, added to the best-corrected eye; negative is myopic
+/// blur): the near range a presbyope asks about and a little beyond distance.
+const ACUITY_FOCUS_D: (f64, f64) = (-3.0, 1.0);
+/// Step of the acuity curve (D).
+const ACUITY_FOCUS_STEP_D: f64 = 0.25;
 /// Wavelength of the figures (nm): the peak of photopic sensitivity.
 const FIGURE_WAVELENGTH_NM: f64 = 555.0;
 
@@ -98,6 +103,9 @@ struct EyeFindings {
     correction_text: String,
     chart_png: Vec<u8>,
     corrected_chart_png: Vec<u8>,
+    acuity_uncorrected: acuity::Acuity,
+    acuity_corrected: acuity::Acuity,
+    acuity_curve_png: Vec<u8>,
     day_png: Vec<u8>,
     day_pupil_mm: f64,
     night_png: Vec<u8>,
@@ -290,6 +298,53 @@ fn street(
     Ok((png(&seen.image, display)?, pupil_mm))
 }
 
+/// The predicted acuity of `eye` at the chart's distance, uncorrected and best-corrected, and
+/// the best-corrected eye's acuity through focus as a PNG.
+fn predicted_acuity(
+    eye: &Eye,
+    pupil_mm: f64,
+    a: &ReportArgs,
+) -> Result<(acuity::Acuity, acuity::Acuity, Vec<u8>)> {
+    use rayon::prelude::*;
+    let opts = acuity::AcuityOptions {
+        pupil_mm: Some(pupil_mm),
+        distance_m: a.distance_m,
+        age_years: a.age.unwrap_or(acuity::DEFAULT_AGE_YEARS),
+        ..acuity::AcuityOptions::default()
+    };
+    let explain = |e: acuity::AcuityError| anyhow::anyhow!("predicting acuity: {e}");
+    let uncorrected = acuity::predict(eye, &opts).map_err(explain)?;
+    let best = super::acuity::corrected_eye(eye.clone(), &Correction::SphCyl, Some(pupil_mm))?;
+    let corrected = acuity::predict(&best, &opts).map_err(explain)?;
+    let (lo, hi) = ACUITY_FOCUS_D;
+    let steps = ((hi - lo) / ACUITY_FOCUS_STEP_D).round() as usize;
+    let points: Vec<report::FocusPoint> = (0..=steps)
+        .into_par_iter()
+        .map(|i| {
+            let d = lo + i as f64 * ACUITY_FOCUS_STEP_D;
+            let o = acuity::AcuityOptions {
+                defocus_d: d,
+                ..opts.clone()
+            };
+            acuity::predict(&best, &o)
+                .map(|r| report::FocusPoint {
+                    defocus_d: d,
+                    logmar: r.logmar,
+                })
+                .map_err(explain)
+        })
+        .collect::<Result<_>>()?;
+    let png = report::acuity_plot::acuity_through_focus_png(
+        &format!(
+            "{}, best-corrected: predicted acuity through focus ({pupil_mm} mm pupil)",
+            eye.name
+        ),
+        &points,
+    )
+    .map_err(|e| Failure(e.to_string()))?;
+    Ok((uncorrected, corrected, png))
+}
+
 /// What the page says about `eye`.
 fn findings(eye: Eye, a: &ReportArgs, chart: &chart::Chart) -> Result<EyeFindings> {
     let t = Instant::now();
@@ -315,6 +370,8 @@ fn findings(eye: Eye, a: &ReportArgs, chart: &chart::Chart) -> Result<EyeFinding
         &radial_mtf(&psf.psf),
     )
     .map_err(|e| Failure(e.to_string()))?;
+    let (acuity_uncorrected, acuity_corrected, acuity_curve_png) =
+        predicted_acuity(&eye, pupil_mm, a)?;
     let refractions = ObjectiveMethod::ALL
         .iter()
         .map(|&m| objective_refraction(&resolved.wavefront, FIGURE_WAVELENGTH_NM, m))
@@ -370,11 +427,23 @@ fn findings(eye: Eye, a: &ReportArgs, chart: &chart::Chart) -> Result<EyeFinding
         correction_text,
         chart_png,
         corrected_chart_png,
+        acuity_uncorrected,
+        acuity_corrected,
+        acuity_curve_png,
         day_png,
         day_pupil_mm,
         night_png,
         night_pupil_mm,
     })
+}
+
+/// `0.34 (6/13)`: logMAR with its Snellen fraction.
+fn acuity_text(a: &acuity::Acuity) -> String {
+    format!(
+        "{:.2} ({})",
+        a.logmar + 0.0,
+        chart::layout::snellen_fraction(a.logmar)
+    )
 }
 
 /// `-2.25`: diopters with two decimals and their sign.
@@ -408,6 +477,12 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
             format!("{}", f.eye.wavefront.wavelength_nm())
         }),
         row("Pupil of this report (mm)", &|f| format!("{}", f.pupil_mm)),
+        row("Predicted acuity, uncorrected (logMAR)", &|f| {
+            acuity_text(&f.acuity_uncorrected)
+        }),
+        row("Predicted acuity, best-corrected (logMAR)", &|f| {
+            acuity_text(&f.acuity_corrected)
+        }),
         row("RMS, all orders (um)", &|f| {
             let r: f64 = f.rms_by_order.iter().map(|(_, v)| v * v).sum();
             format!("{:.3}", r.sqrt())
@@ -436,6 +511,7 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
     }
 
     page.heading(2, "RMS wavefront error by radial order (um)");
+    page.note("Over the report's pupil, at the measurement wavelength (the wavefront's own coefficients; the chromatic eye's focus shift at other wavelengths is not included).");
     let max_n = all
         .iter()
         .flat_map(|f| f.rms_by_order.iter().map(|(n, _)| *n))
@@ -461,7 +537,7 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
 
     page.heading(2, "Objective refraction");
     page.note(&format!(
-        "The spectacle prescription (minus cylinder, corneal plane) each method finds over the report's pupil, refracted at {FIGURE_WAVELENGTH_NM} nm: minimum RMS (second-order Zernike terms), paraxial curvature (Seidel terms of every order), and the lens that maximises the visual Strehl ratio in the frequency domain (VSOTF), in the spatial domain (VSX), or the neural sharpness (NS), after Thibos, Hong, Bradley & Applegate (J Vis 2004). Methods agree for an eye without higher-order aberrations; where they differ, the metric methods are nearer a subjective refraction. The best-corrected pictures below use the VSOTF lens."
+        "The sphero-cylindrical correction (minus cylinder, at the cornea: a contact-lens power; spectacles at 12 mm differ by F/(1 - 0.012 F), a few hundredths of a diopter below 3 D) that each method finds over the report's pupil, refracted at {FIGURE_WAVELENGTH_NM} nm: minimum RMS (the second-order Zernike terms), paraxial (the wavefront's curvature at the pupil centre, to which the rotationally symmetric and astigmatic terms of every radial order contribute), and the lens that maximises the visual Strehl ratio in the frequency domain (VSOTF), in the spatial domain (VSX), or the neural sharpness (NS), after Thibos, Hong, Bradley & Applegate (J Vis 2004). Methods agree for an eye without higher-order aberrations; where they differ, the metric methods are nearer a subjective refraction. The best-corrected pictures below use the VSOTF lens."
     ));
     for f in all {
         if all.len() > 1 {
@@ -494,15 +570,47 @@ fn page(all: &[EyeFindings], chart: &chart::Chart, a: &ReportArgs) -> Result<Pag
         );
     }
 
+    page.heading(2, "Predicted acuity");
+    for f in all {
+        page.key_figure(&format!(
+            "{}: predicted logMAR {} uncorrected, {} best-corrected",
+            f.eye.name,
+            acuity_text(&f.acuity_uncorrected),
+            acuity_text(&f.acuity_corrected)
+        ));
+    }
+    page.note(&format!(
+        "Letter acuity on the ETDRS letters at {} m predicted by a computational observer (docs/acuity.md): Sloan letters imaged through the eye's optics at {} nm, a neural filter and noise, read by an ideal template matcher; threshold at {:.0} % correct. Its one constant is calibrated to logMAR -0.10 for a normal eye's higher-order aberrations at 4 mm. The curve is the best-corrected eye with extra defocus: negative values are objects nearer than the chart (a presbyope reading), for an eye that cannot accommodate further.",
+        a.distance_m,
+        acuity::DEFAULT_WAVELENGTH_NM,
+        100.0 * acuity::DEFAULT_CRITERION,
+    ));
+    page.pictures(
+        &all.iter()
+            .map(|f| Picture {
+                png: f.acuity_curve_png.clone(),
+                caption: format!("{}: predicted acuity through focus", f.eye.name),
+                width_px: Some(SHOWN_WIDTH_PX),
+            })
+            .collect::<Vec<_>>(),
+    );
+
     page.heading(2, "The eye chart");
     page.note(&format!(
-        "An ETDRS chart at {} m ({} to {} logMAR; {} x {} px at {} arcmin per pixel), in colour, each eye relaxed for distance (a young eye accommodates what it can).",
+        "An ETDRS chart at {} m ({} to {} logMAR; {} x {} px at {} arcmin per pixel), in colour, each eye fixating the chart and accommodating what its age allows ({}).",
         a.distance_m,
         "1.0",
         "-0.1",
         chart.width(),
         chart.height(),
-        CHART_ARCMIN_PER_PX
+        CHART_ARCMIN_PER_PX,
+        match a.age {
+            Some(y) => format!("age {y}"),
+            None => format!(
+                "age not given: {} assumed",
+                render::simulator::options::DEFAULT_AGE_YEARS
+            ),
+        }
     ));
     let sharp = render::LinearImage::new(
         chart.width(),

@@ -26,6 +26,10 @@ pub struct RefractArgs {
     /// the measurement wavelength is applied.
     #[arg(long, value_name = "NM", default_value_t = DEFAULT_REFRACTION_NM)]
     wavelength_nm: f64,
+    /// Allow a pupil larger than the measured one (continues the Zernike polynomial beyond
+    /// its measured disc, where the aberrations are unknown).
+    #[arg(long)]
+    allow_extrapolation: bool,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -45,7 +49,7 @@ pub fn run(a: RefractArgs) -> Result<()> {
             a.wavelength_nm
         );
     }
-    let eye = super::eye::at_pupil(a.eye.resolve()?, a.pupil_mm, false)?;
+    let eye = super::eye::at_pupil(a.eye.resolve()?, a.pupil_mm, a.allow_extrapolation)?;
     let w = &eye.wavefront;
     let results = ObjectiveMethod::ALL
         .into_iter()

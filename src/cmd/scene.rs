@@ -1,7 +1,7 @@
 //! `vsi scene`: rasterize a scene file with exact depth; with an eye, render what it sees by
 //! the layered method, by sampling the pupil (the reference), or both with their difference.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -168,6 +168,19 @@ pub fn run(args: &SceneArgs) -> Result<()> {
             "the difference",
             &super::output::sibling(&args.output, "difference"),
         )?;
+    }
+    if (args.reference || args.compare_reference)
+        && args
+            .sim
+            .correct
+            .correct
+            .as_deref()
+            .is_some_and(|c| c != "none")
+    {
+        bail!(
+            "--correct {}: the pupil-sampling reference (--reference, --compare-reference) renders the eye as measured; correct it in the eye file instead, or use the layered render",
+            args.sim.correct.correct.as_deref().unwrap_or_default()
+        );
     }
     let scene = scene::load(&args.scene, args.sim.light.luminance()?)?;
     let view = scene.view;

@@ -197,7 +197,17 @@ impl Eyes {
             simulators.push(sim);
         }
         let labels = match &compare.labels {
-            None => simulators.iter().map(|s| s.optics().eye.clone()).collect(),
+            // A corrected side says how, so that "before" and "after" of one eye differ.
+            None => simulators
+                .iter()
+                .map(|s| {
+                    let o = s.optics();
+                    match o.correction.correction {
+                        optics::correction::Correction::None => o.eye.clone(),
+                        ref c => format!("{} {}", o.eye, c.name()),
+                    }
+                })
+                .collect(),
             Some(text) => {
                 let l: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
                 if l.len() != 2 {

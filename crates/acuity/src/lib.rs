@@ -52,7 +52,6 @@
 
 #![warn(missing_docs)]
 
-mod csf;
 mod letters;
 mod mtf;
 mod observer;
@@ -62,10 +61,10 @@ use optics::psf::{ComputeError, Grid, MethodUsed, PsfEngine, PsfOptions};
 use optics::refraction::{PowerVector, RefractionMethod};
 use optics::Eye;
 
-use crate::csf::{neural_csf, NEURAL_CUTOFF_CPD};
 use crate::letters::bank_for;
 use crate::mtf::Mtf2;
 use crate::observer::Trials;
+use optics::psf::visual::{neural_csf, NEURAL_CUTOFF_CPD};
 
 /// The noise's spectral density (contrast^2 deg^2): the model's one calibrated constant (see
 /// the crate documentation's calibration section; `examples/calibrate.rs` recomputes it).

@@ -1,7 +1,6 @@
 //! Predicted acuity through focus, as a PNG: logMAR against added defocus (higher is worse),
 //! with the Snellen 20/20 line (logMAR 0) for reference.
 
-use std::io::Cursor;
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -30,8 +29,21 @@ pub fn plot_acuity_through_focus(
     title: &str,
     points: &[FocusPoint],
 ) -> Result<(), PlotError> {
+    let png = acuity_through_focus_png(title, points).map_err(|e| match e {
+        PlotError::Draw { message, .. } => PlotError::Draw {
+            path: path.to_path_buf(),
+            message,
+        },
+        other => other,
+    })?;
+    Ok(vsi_io::write_bytes_atomic(path, &png)?)
+}
+
+/// The curve of [`plot_acuity_through_focus`] as PNG bytes (for a page that embeds it).
+pub fn acuity_through_focus_png(title: &str, points: &[FocusPoint]) -> Result<Vec<u8>, PlotError> {
     register_font();
-    let err = draw_err(path);
+    let in_memory = std::path::PathBuf::from("(acuity curve)");
+    let err = draw_err(&in_memory);
     if points.is_empty() {
         return Err(err("no points to draw".to_string()));
     }
@@ -88,11 +100,7 @@ pub fn plot_acuity_through_focus(
         };
         draw().map_err(|e| err(e.to_string()))?;
     }
-    let img = image::RgbImage::from_raw(WIDTH, HEIGHT, buf).expect("buffer sized above");
-    let mut out = Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| err(e.to_string()))?;
-    Ok(vsi_io::write_bytes_atomic(path, &out.into_inner())?)
+    crate::psf_plot::encode_png(WIDTH, HEIGHT, buf).map_err(err)
 }
 
 #[cfg(test)]

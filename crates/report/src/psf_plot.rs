@@ -163,7 +163,7 @@ fn draw_psf(area: &Area<'_>, psf: &Psf) -> DrawResult {
     let extent = (h as f64 + 0.5) * s;
     let peak = psf.data().iter().cloned().fold(0.0, f64::max);
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("PSF ({n} x {n}, {s} arcmin/px)"), (FAMILY, 20))
+        .caption(format!("PSF ({n} x {n}, {s:.3} arcmin/px)"), (FAMILY, 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(55)
@@ -212,7 +212,7 @@ fn draw_wavefront(area: &Area<'_>, w: &Wavefront, vergence_d: f64) -> DrawResult
         .max(1e-9);
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!("wavefront W_eff (um): blue -{span:.2}, red +{span:.2}"),
+            format!("wavefront error with defocus (um): blue -{span:.2}, red +{span:.2}"),
             (FAMILY, 20),
         )
         .margin(15)
