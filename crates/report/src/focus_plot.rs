@@ -8,6 +8,9 @@ use plotters::prelude::*;
 
 use crate::psf_plot::{draw_err, register_font, PlotError, FAMILY};
 
+/// One curve: its legend, its colour and the metric it draws.
+type Curve = (&'static str, RGBColor, fn(&VisualMetrics) -> f64);
+
 /// Image size (pixels).
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 600;
@@ -48,7 +51,7 @@ pub fn plot_through_focus(
             .axis_desc_style((FAMILY, 16))
             .draw()
             .map_err(|e| err(e.to_string()))?;
-        let curves: [(&str, RGBColor, fn(&VisualMetrics) -> f64); 4] = [
+        let curves: [Curve; 4] = [
             ("Strehl", BLACK, |m| m.strehl),
             ("VSOTF", BLUE, |m| m.vsotf),
             ("VSX", RED, |m| m.vsx),
