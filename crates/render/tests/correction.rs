@@ -2,7 +2,6 @@
 //! accommodation rule, and recorded in the optics.
 
 use optics::correction::{objective_sphcyl, Correction, Lens};
-use optics::psf::chromatic::refraction_shift_d;
 use optics::psf::Method;
 use optics::refraction::SpheroCylinder;
 use render::simulator::options::FOCUS_WAVELENGTH_NM;
@@ -112,13 +111,10 @@ fn the_correction_is_found_over_the_pupil_used_and_recorded() {
     assert_eq!(full.refracted_at_nm, FOCUS_WAVELENGTH_NM);
     let rescaled =
         optics::pupil::rescale(&kc.wavefront, 3.0, optics::pupil::Extrapolation::Refuse).unwrap();
-    let want = objective_sphcyl(&rescaled);
+    // The VSOTF refraction at 555 nm, chromatic shift included.
+    let want = objective_sphcyl(&rescaled, FOCUS_WAVELENGTH_NM).unwrap();
     let got = optics::refraction::PowerVector::from_sphero_cylinder(small.at_cornea);
-    let shift = refraction_shift_d(FOCUS_WAVELENGTH_NM, kc.wavefront.wavelength_nm());
-    assert!(
-        (got.m_d - (want.m_d + shift)).abs() < 1e-9,
-        "{got:?} {want:?}"
-    );
+    assert!((got.m_d - want.m_d).abs() < 1e-9, "{got:?} {want:?}");
     assert!((got.j0_d - want.j0_d).abs() < 1e-9);
     // Keratoconus's coma and spherical aberration change the best sphere with the pupil.
     assert!(
