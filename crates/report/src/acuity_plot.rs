@@ -29,14 +29,7 @@ pub fn plot_acuity_through_focus(
     title: &str,
     points: &[FocusPoint],
 ) -> Result<(), PlotError> {
-    let png = acuity_through_focus_png(title, points).map_err(|e| match e {
-        PlotError::Draw { message, .. } => PlotError::Draw {
-            path: path.to_path_buf(),
-            message,
-        },
-        other => other,
-    })?;
-    Ok(vsi_io::write_bytes_atomic(path, &png)?)
+    crate::psf_plot::write_figure(path, acuity_through_focus_png(title, points))
 }
 
 /// The curve of [`plot_acuity_through_focus`] as PNG bytes (for a page that embeds it).

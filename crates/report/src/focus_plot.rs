@@ -1,6 +1,5 @@
 //! The through-focus curve: Strehl ratio and the visual metrics against added defocus.
 
-use std::io::Cursor;
 use std::path::Path;
 
 use optics::psf::visual::VisualMetrics;
@@ -82,9 +81,6 @@ pub fn plot_through_focus(
             .map_err(|e| err(e.to_string()))?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
-    let img = image::RgbImage::from_raw(WIDTH, HEIGHT, buf).expect("buffer sized above");
-    let mut out = Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| err(e.to_string()))?;
-    Ok(vsi_io::write_bytes_atomic(path, &out.into_inner())?)
+    let png = crate::psf_plot::encode_png(WIDTH, HEIGHT, buf).map_err(err)?;
+    Ok(vsi_io::write_bytes_atomic(path, &png)?)
 }

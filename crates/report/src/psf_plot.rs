@@ -102,7 +102,12 @@ pub fn plot_psf(
     wavelength_nm: f64,
     mtf: &[MtfPoint],
 ) -> Result<(), PlotError> {
-    let png = psf_png(title, psf, w, vergence_d, wavelength_nm, mtf).map_err(|e| match e {
+    write_figure(path, psf_png(title, psf, w, vergence_d, wavelength_nm, mtf))
+}
+
+/// Writes a figure drawn in memory to `path` atomically, a drawing error naming `path`.
+pub(crate) fn write_figure(path: &Path, png: Result<Vec<u8>, PlotError>) -> Result<(), PlotError> {
+    let png = png.map_err(|e| match e {
         PlotError::Draw { message, .. } => PlotError::Draw {
             path: path.to_path_buf(),
             message,

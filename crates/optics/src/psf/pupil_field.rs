@@ -266,34 +266,42 @@ impl PupilField {
     /// The intensity peak near frequency `k` (FFT index units of an `n`-point FFT, value
     /// `best` there), found by direct transforms on a grid halved [`PEAK_REFINE_ROUNDS`]
     /// times from half an index.
-    pub fn refine_peak(
-        &self,
-        field: &[Complex64],
-        n: usize,
-        mut k: (f64, f64),
-        mut best: f64,
-    ) -> f64 {
-        let mut h = 0.5;
-        for _ in 0..PEAK_REFINE_ROUNDS {
-            let mut next = k;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dx, dy) == (0, 0) {
-                        continue;
-                    }
-                    let t = (k.0 + h * dx as f64, k.1 + h * dy as f64);
-                    let v = self.direct(field, n, t.0, t.1).norm_sqr();
-                    if v > best {
-                        best = v;
-                        next = t;
-                    }
+    pub fn refine_peak(&self, field: &[Complex64], n: usize, k: (f64, f64), best: f64) -> f64 {
+        climb_to_peak(k, best, PEAK_REFINE_ROUNDS, |kx, ky| {
+            self.direct(field, n, kx, ky).norm_sqr()
+        })
+    }
+}
+
+/// The largest `value` found by a pattern search from `k` (where it is `best`): each of
+/// `rounds` rounds tries the eight neighbours at the current step, moves to the best, and
+/// halves the step, starting from half an index.
+pub(crate) fn climb_to_peak(
+    mut k: (f64, f64),
+    mut best: f64,
+    rounds: usize,
+    mut value: impl FnMut(f64, f64) -> f64,
+) -> f64 {
+    let mut step = 0.5;
+    for _ in 0..rounds {
+        let mut next = k;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if (dx, dy) == (0, 0) {
+                    continue;
+                }
+                let t = (k.0 + step * dx as f64, k.1 + step * dy as f64);
+                let v = value(t.0, t.1);
+                if v > best {
+                    best = v;
+                    next = t;
                 }
             }
-            k = next;
-            h *= 0.5;
         }
-        best
+        k = next;
+        step *= 0.5;
     }
+    best
 }
 
 #[cfg(test)]

@@ -446,7 +446,7 @@ impl MetricEngine {
 
     /// The intensity peak of `field` near FFT index `k` (value `best` there), by direct
     /// transforms on a grid halved [`PEAK_REFINE_ROUNDS`] times from half an index.
-    fn refine_peak(&self, field: &[Complex64], mut k: (f64, f64), mut best: f64) -> f64 {
+    fn refine_peak(&self, field: &[Complex64], k: (f64, f64), best: f64) -> f64 {
         let side = self.side();
         let h = self.half as f64;
         let w = -2.0 * std::f64::consts::PI / self.n as f64;
@@ -464,26 +464,7 @@ impl MetricEngine {
                 .sum::<Complex64>()
                 .norm_sqr()
         };
-        let mut step = 0.5;
-        for _ in 0..PEAK_REFINE_ROUNDS {
-            let mut next = k;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dx, dy) == (0, 0) {
-                        continue;
-                    }
-                    let t = (k.0 + step * dx as f64, k.1 + step * dy as f64);
-                    let v = direct(t.0, t.1);
-                    if v > best {
-                        best = v;
-                        next = t;
-                    }
-                }
-            }
-            k = next;
-            step *= 0.5;
-        }
-        best
+        super::pupil_field::climb_to_peak(k, best, PEAK_REFINE_ROUNDS, direct)
     }
 }
 
