@@ -6,6 +6,8 @@
 
 mod cmd;
 mod exit;
+#[cfg(feature = "serve")]
+mod serve;
 mod signals;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +42,9 @@ enum Command {
     Animate(cmd::animate::AnimateCommand),
     /// One HTML page about an eye for the clinic: wavefront, PSF, MTF, the chart it sees, day and night.
     Report(cmd::clinic::ReportArgs),
+    /// A local web page for the clinic: choose an eye and a scene, move sliders, compare.
+    #[cfg(feature = "serve")]
+    Serve(serve::ServeArgs),
     /// Write a gallery of charts and a street scene seen by several eyes, with their PSFs.
     Demo(cmd::demo::DemoArgs),
 }
@@ -69,6 +74,8 @@ fn main() {
         Command::Animate(c) => cmd::animate::run(&c),
         Command::Report(args) => cmd::clinic::run(&args),
         Command::Demo(args) => cmd::demo::run(&args),
+        #[cfg(feature = "serve")]
+        Command::Serve(args) => serve::run(&args),
     };
     if let Err(err) = result {
         eprintln!("vsi: error: {}", exit::one_line(&err));

@@ -2,6 +2,20 @@
 //! (exit codes 130 and 143, as a shell reports a process killed by those signals), so a
 //! killed render leaves no `.NAME.PID.tmp` behind and no output half-made.
 
+/// Folders removed when a signal stops the process (a server's uploads).
+static FOLDERS: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes `dir` and what it holds if a signal stops the process.
+pub fn remove_on_exit(dir: std::path::PathBuf) {
+    FOLDERS.lock().unwrap_or_else(|e| e.into_inner()).push(dir);
+}
+
+fn remove_folders() {
+    for dir in FOLDERS.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// Exit code after a signal: 128 plus its number.
 #[cfg(unix)]
 const SIGNAL_EXIT_BASE: i32 = 128;
@@ -28,6 +42,7 @@ pub fn install() {
                 // SAFETY: `set` is a valid, initialised sigset; `sig` a valid out pointer.
                 if libc::sigwait(&set, &mut sig) == 0 {
                     vsi_io::atomic::remove_temporaries();
+                    remove_folders();
                     eprintln!("vsi: stopped by signal {sig}; its unfinished outputs were removed");
                     std::process::exit(SIGNAL_EXIT_BASE + sig);
                 }

@@ -171,12 +171,50 @@ fn limit_text(l: Option<RangeLimit>) -> Option<&'static str> {
     })
 }
 
-fn logmar_json(a: &Acuity) -> serde_json::Value {
+pub fn logmar_json(a: &Acuity) -> serde_json::Value {
     serde_json::json!({
         "logMAR": a.logmar,
         "snellen": chart::layout::snellen_fraction(a.logmar),
         "mar_arcmin": a.mar_arcmin,
         "limit": limit_text(a.limit),
+    })
+}
+
+/// One prediction of `vsi acuity` and what it was made of.
+pub struct Predicted {
+    /// The eye as corrected.
+    pub eye: Eye,
+    /// Its correction.
+    pub correction: Correction,
+    /// The prediction's options.
+    pub options: AcuityOptions,
+    /// The predicted acuity at `--defocus-D`.
+    pub acuity: Acuity,
+}
+
+/// The acuity `a` asks for (without its through-focus curve).
+pub fn predict_args(a: &AcuityArgs) -> Result<Predicted> {
+    let trials = super::count("--trials", a.trials, acuity::MAX_TRIALS)?;
+    let correction = a.correct.corrections(1)?.remove(0);
+    let eye = corrected_eye(a.eye.resolve()?, &correction, a.pupil_mm)?;
+    let options = AcuityOptions {
+        pupil_mm: a.pupil_mm,
+        wavelength_nm: a.wavelength_nm,
+        distance_m: a.distance_m,
+        age_years: a.age,
+        defocus_d: a.defocus_d,
+        contrast: a.contrast,
+        criterion: a.criterion,
+        seed: a.seed,
+        trials,
+        ..AcuityOptions::default()
+    };
+    let acuity = predict(&eye, &options).map_err(explain)?;
+    Ok(Predicted {
+        eye,
+        correction,
+        options,
+        acuity,
     })
 }
 
@@ -201,21 +239,12 @@ pub fn run(a: &AcuityArgs) -> Result<()> {
         }
         super::outputs::Files::new().output("--plot", p)?;
     }
-    let correction = a.correct.corrections(1)?.remove(0);
-    let eye = corrected_eye(a.eye.resolve()?, &correction, a.pupil_mm)?;
-    let opts = AcuityOptions {
-        pupil_mm: a.pupil_mm,
-        wavelength_nm: a.wavelength_nm,
-        distance_m: a.distance_m,
-        age_years: a.age,
-        defocus_d: a.defocus_d,
-        contrast: a.contrast,
-        criterion: a.criterion,
-        seed: a.seed,
-        trials,
-        ..AcuityOptions::default()
-    };
-    let main = predict(&eye, &opts).map_err(explain)?;
+    let Predicted {
+        eye,
+        correction,
+        options: opts,
+        acuity: main,
+    } = predict_args(a)?;
     let curve: Option<Vec<(f64, Acuity)>> = match &steps {
         Some(steps) => Some(
             steps

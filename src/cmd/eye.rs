@@ -301,6 +301,20 @@ fn at_photopic_peak(
     (shift, pv.m_d + shift, shifted)
 }
 
+/// The Zernike refraction of `w` at 555 nm, as `vsi eye info --json` gives it.
+pub fn refraction_at_555(w: &optics::Wavefront) -> serde_json::Value {
+    let pv = PowerVector::from_wavefront(w, RefractionMethod::Zernike);
+    let (shift_d, m_555, rx) = at_photopic_peak(pv, pv.to_sphero_cylinder(), w.wavelength_nm());
+    serde_json::json!({
+        "wavelength_nm": PHOTOPIC_PEAK_NM,
+        "chromatic_shift_D": shift_d + 0.0,
+        "M_D": m_555 + 0.0,
+        "sphere_D": rx.sphere_d + 0.0,
+        "cylinder_D": rx.cylinder_d + 0.0,
+        "axis_deg": rx.axis_deg + 0.0,
+    })
+}
+
 fn info(a: InfoArgs) -> Result<()> {
     let eye = at_pupil(a.eye.resolve()?, a.pupil_mm, a.allow_extrapolation)?;
     let w = &eye.wavefront;

@@ -21,6 +21,7 @@ pub mod render;
 pub mod report;
 pub mod scene;
 pub mod sim_args;
+pub mod sim_cache;
 pub mod video;
 pub mod video_join;
 pub mod view;

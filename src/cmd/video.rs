@@ -271,7 +271,7 @@ fn clip_planes(
     files: &[(u64, PathBuf)],
     reading: &DepthReading,
     (w, h): (usize, usize),
-    sims: &[render::Simulator],
+    sims: &[std::sync::Arc<render::Simulator>],
     bar: &FrameBar,
 ) -> Result<Vec<Vec<f64>>> {
     let mut planes = vec![Vec::new(); sims.len()];

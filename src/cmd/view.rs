@@ -6,6 +6,7 @@
 //! flag has one spelling and one meaning everywhere.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
@@ -18,6 +19,7 @@ use vsi_io::depth_file::{read_depth, DepthOptions, DepthUnit};
 
 use super::eye_source::{EyeSourceArgs, SideArg};
 use super::sim_args::{flag_error, PupilArg, SimArgs};
+use super::sim_cache::SimulatorCache;
 
 /// Relative difference between a file's recorded angular size and a flag's beyond which vsi
 /// warns (the flag wins).
@@ -155,7 +157,7 @@ pub struct CompareArgs {
 /// The eyes of a command, each resolved with its options to a simulator, and their labels.
 pub struct Eyes {
     /// One simulator per eye: the first, then the --compare eye.
-    pub simulators: Vec<Simulator>,
+    pub simulators: Vec<Arc<Simulator>>,
     /// Their labels (names, or --labels).
     pub labels: Vec<String>,
     /// Each eye's options and whether its pupil waits for the picture's light.
@@ -172,6 +174,18 @@ impl Eyes {
         source: &EyeSourceArgs,
         compare: &CompareArgs,
         sim: &SimArgs,
+    ) -> Result<Eyes> {
+        Eyes::resolve_with(eye, source, compare, sim, None)
+    }
+
+    /// [`Eyes::resolve`], taking each simulator from `cache` when it holds one of the same
+    /// eye and options (a server's renders share their PSFs this way).
+    pub fn resolve_with(
+        eye: &str,
+        source: &EyeSourceArgs,
+        compare: &CompareArgs,
+        sim: &SimArgs,
+        cache: Option<&SimulatorCache>,
     ) -> Result<Eyes> {
         let specs: Vec<&str> = std::iter::once(eye)
             .chain(compare.compare.as_deref())
@@ -191,10 +205,14 @@ impl Eyes {
             let eye = source
                 .resolve(spec)
                 .with_context(|| format!("eye {spec:?}"))?;
-            let sim = Simulator::new(&eye, opts)
-                .map_err(flag_error)
-                .with_context(|| format!("eye {spec:?}"))?;
-            simulators.push(sim);
+            let sim = match cache {
+                Some(c) => c.get(&eye, opts),
+                None => Simulator::new(&eye, opts).map(Arc::new),
+            };
+            simulators.push(
+                sim.map_err(flag_error)
+                    .with_context(|| format!("eye {spec:?}"))?,
+            );
         }
         let labels = match &compare.labels {
             // A corrected side says how, so that "before" and "after" of one eye differ.
@@ -245,9 +263,11 @@ impl Eyes {
                 pupil_mm: Some(p.pupil_mm),
                 ..opts.clone()
             };
-            self.simulators[i] = Simulator::new(&eye, &opts)
-                .map_err(flag_error)
-                .with_context(|| format!("eye {:?}", eye.name))?;
+            self.simulators[i] = Arc::new(
+                Simulator::new(&eye, &opts)
+                    .map_err(flag_error)
+                    .with_context(|| format!("eye {:?}", eye.name))?,
+            );
             self.adapted[i] = Some(p);
         }
         Ok(())

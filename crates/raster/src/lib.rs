@@ -11,10 +11,12 @@
 pub mod angular;
 mod fill;
 mod image;
+mod shrink;
 
 pub use angular::{AngularError, AngularSize};
 pub use fill::fill_nearest;
 pub use image::{linear_to_srgb, srgb_to_linear, DepthMap, LinearImage};
+pub use shrink::shrink;
 
 /// A picture that cannot be built from the given values.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
