@@ -18,9 +18,9 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde_json::{json, Value};
 
-use super::jobs;
 use super::request::{RenderRequest, SideRequest, CHARTS, SCENES};
 use super::state::State;
+use super::{animate, jobs, upload};
 
 const INDEX_HTML: &str = include_str!("page/index.html");
 const APP_JS: &str = include_str!("page/app.js");
@@ -97,6 +97,7 @@ pub fn router(state: Shared) -> Router {
         .route("/api/render", post(render))
         .route("/api/eye", post(eye))
         .route("/api/report", post(report))
+        .route("/api/animate", post(animate))
         .route("/api/results/{id}/{file}", get(result))
         .fallback(|| async { ApiError::new(StatusCode::NOT_FOUND, "no such page or API route") })
         .layer(DefaultBodyLimit::max(limit))
@@ -209,7 +210,7 @@ async fn catalog(AxState(state): AxState<Shared>) -> Json<Value> {
 
 async fn upload(
     AxState(state): AxState<Shared>,
-    query: Result<Query<jobs::UploadQuery>, axum::extract::rejection::QueryRejection>,
+    query: Result<Query<upload::UploadQuery>, axum::extract::rejection::QueryRejection>,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Json<Value>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::new(StatusCode::BAD_REQUEST, e.body_text()))?;
@@ -221,7 +222,7 @@ async fn upload(
             format!("upload {:?}: the body is empty", q.name),
         ));
     }
-    let done = in_slot(&state, move |s, _| jobs::upload(s, &q, &bytes)).await?;
+    let done = in_slot(&state, move |s, _| upload::upload(s, &q, &bytes)).await?;
     Ok(Json(done))
 }
 
@@ -268,6 +269,31 @@ async fn report(
             ),
         ],
         html,
+    )
+        .into_response())
+}
+
+async fn animate(
+    AxState(state): AxState<Shared>,
+    body: Result<Json<animate::AnimateRequest>, JsonRejection>,
+) -> Result<Response, ApiError> {
+    let limit = state.max_body_bytes;
+    let Json(req) = body.map_err(|e| body_error(e.status(), e.body_text(), limit))?;
+    let (bytes, ext) = in_slot(&state, move |s, _| animate::animate(s, &req)).await?;
+    let kind = if ext == "mp4" {
+        "video/mp4"
+    } else {
+        "image/apng"
+    };
+    Ok((
+        [
+            (header::CONTENT_TYPE, kind.to_string()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"vsi-animation.{ext}\""),
+            ),
+        ],
+        bytes,
     )
         .into_response())
 }

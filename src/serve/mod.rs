@@ -19,10 +19,12 @@ use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
 
+mod animate;
 mod api;
 mod jobs;
 mod request;
 mod state;
+mod upload;
 
 /// Largest upload `--max-upload-mb` allows (MB): beyond the largest picture vsi decodes.
 const MAX_UPLOAD_MB: usize = 4096;

@@ -160,7 +160,7 @@ pub struct SideRequest {
 }
 
 /// A JSON number or word as a flag's text: `4.5` -> "4.5", "auto" -> "auto".
-fn value_text(field: &str, v: &Value) -> Result<String> {
+pub fn value_text(field: &str, v: &Value) -> Result<String> {
     match v {
         Value::Number(n) => Ok(n.to_string()),
         Value::String(s) => Ok(s.clone()),

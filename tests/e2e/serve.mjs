@@ -1,8 +1,10 @@
 // Drives vsi serve's page in headless Chromium as a clinician would: pick a preset, drag the
-// pupil slider, see the picture change, download it. Run by tests/cli_serve.rs as
+// pupil slider, see the picture change, download it and its animation. Run by
+// tests/cli/cli_serve.rs as
 //   node tests/e2e/serve.mjs URL OUT_DIR
-// with vsi serve listening at URL; writes OUT_DIR/page.png (a screenshot) and
-// OUT_DIR/downloaded.png, prints one JSON line of what it saw, and exits 1 on any failure.
+// with vsi serve listening at URL; writes OUT_DIR/page.png (a screenshot),
+// OUT_DIR/downloaded.png and OUT_DIR/animation.mp4, prints one JSON line of what it saw,
+// and exits 1 on any failure.
 import { chromium } from "playwright-core";
 import { writeFileSync } from "node:fs";
 import { join } from "node:path";
@@ -72,9 +74,16 @@ try {
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-png")]);
   const saved = join(out, "downloaded.png");
   await download.saveAs(saved);
+  // Make the pupil animation and download it.
+  const [clip] = await Promise.all([
+    page.waitForEvent("download", { timeout: 120000 }),
+    page.click("#make-animation"),
+  ]);
+  const animation = join(out, "animation.mp4");
+  await clip.saveAs(animation);
   await page.screenshot({ path: join(out, "page.png"), fullPage: true });
   const status = await page.locator("#status").textContent();
-  console.log(JSON.stringify({ pupil, status, idBefore, idAfter, sawPreview, downloaded: saved, problems }));
+  console.log(JSON.stringify({ pupil, status, idBefore, idAfter, sawPreview, downloaded: saved, animation, problems }));
 } catch (e) {
   problems.push(String(e && e.message ? e.message : e));
   console.log(JSON.stringify({ problems }));

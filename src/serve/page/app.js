@@ -310,6 +310,39 @@ async function report() {
   status("Report written.");
 }
 
+// The pupil an opening-pupil animation starts from (mm): a bright-light pupil.
+const ANIMATION_START_PUPIL_MM = 2;
+
+async function animation() {
+  const kind = $("#animation").value;
+  const a = sideRequest(sides[0]);
+  const body = { scene: sceneRequest(), sides: [a], animation: kind };
+  const base = request(false);
+  if (base.tonemap) { body.tonemap = base.tonemap; body.exposure = base.exposure; }
+  if (kind === "pupil") {
+    body.from = Math.min(ANIMATION_START_PUPIL_MM, a.pupil_mm);
+    body.to = a.pupil_mm;
+  } else if (kind === "focus-pull") {
+    body.from = "inf";
+    body.to = a.fixate_m;
+    if (a.fixate_m === "inf") { status("Set where the eye looks (a near distance) for the gaze to move to.", true); return; }
+  } else {
+    if (!$("#compare").checked) { status("Show a second eye side by side: it is the eye the first becomes.", true); return; }
+    body.sides.push(sideRequest(sides[1]));
+  }
+  status("Making the animation (a few seconds per second of clip)...");
+  const r = await fetch("/api/animate", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+  if (!r.ok) { const j = await r.json().catch(() => ({ error: `HTTP ${r.status}` })); status(j.error, true); return; }
+  const url = URL.createObjectURL(await r.blob());
+  const link = document.createElement("a");
+  link.href = url;
+  link.download = "vsi-animation.mp4";
+  document.body.appendChild(link);
+  link.click();
+  link.remove();
+  status("Animation made.");
+}
+
 let sides = [];
 
 async function start() {
@@ -339,6 +372,7 @@ async function start() {
     else { const b = document.getElementById("numbers-1"); if (b) b.hidden = true; }
   });
   $("#make-report").addEventListener("click", report);
+  $("#make-animation").addEventListener("click", animation);
   render(false);
   numbers(sides[0]);
 }

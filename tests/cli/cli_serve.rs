@@ -265,6 +265,75 @@ fn an_uploaded_eye_and_photo_render_to_the_pixels_of_vsi_render() {
 }
 
 /// A small PNG file whose header claims `w x h` pixels: its one data chunk holds almost none.
+#[test]
+fn an_animation_from_the_page_is_the_clip_vsi_animate_makes() {
+    let server = Server::start(&[]);
+    let request = json!({
+        "scene": {"kind": "chart", "chart": "tumbling-e", "distance_m": 3, "arcmin_per_px": 1.0},
+        "sides": [{"eye": "keratoconus", "age": 30}],
+        "animation": "pupil", "from": 3, "to": 5, "seconds": 0.5, "fps": 4, "format": "apng"
+    });
+    let (s, served) = server.call("POST", "/api/animate", request.to_string().as_bytes());
+    assert_eq!(s, 200, "{}", String::from_utf8_lossy(&served));
+    let dir = tempfile::tempdir().unwrap();
+    let chart = dir.path().join("chart.exr");
+    vsi()
+        .args(["chart", "--kind", "tumbling-e", "--distance-m", "3"])
+        .args(["--arcmin-per-px", "1", "--quiet", "-o"])
+        .arg(&chart)
+        .assert()
+        .success();
+    let clip = dir.path().join("clip.apng");
+    vsi()
+        .args([
+            "animate",
+            "pupil",
+            "keratoconus",
+            "--from-mm",
+            "3",
+            "--to-mm",
+            "5",
+        ])
+        .args(["--age", "30", "--fps", "4", "--seconds", "0.5", "--image"])
+        .arg(&chart)
+        .arg("--depth")
+        .arg(dir.path().join("chart-depth.exr"))
+        .args(["--quiet", "-o"])
+        .arg(&clip)
+        .assert()
+        .success();
+    assert!(
+        served == std::fs::read(&clip).unwrap(),
+        "the served clip differs from vsi animate's"
+    );
+    // A morph needs the eye it becomes; a movement nobody knows is refused by name.
+    for (bad, says) in [
+        (json!({"animation": "morph"}), "two sides"),
+        (json!({"animation": "wobble"}), "wobble"),
+        (json!({"animation": "pupil", "from": 3}), "from, to"),
+        (
+            json!({"animation": "pupil", "from": 3, "to": 9}),
+            "larger than",
+        ),
+        (
+            json!({"animation": "pupil", "from": 3, "to": 4, "format": "gif"}),
+            "gif",
+        ),
+    ] {
+        let mut r = request.clone();
+        r.as_object_mut().unwrap().remove("from");
+        r.as_object_mut().unwrap().remove("to");
+        r.as_object_mut().unwrap().remove("format");
+        for (k, v) in bad.as_object().unwrap() {
+            r[k] = v.clone();
+        }
+        let (s, v) = server.json("POST", "/api/animate", &r);
+        assert_eq!(s, 400, "{bad}: {v}");
+        assert!(v["error"].as_str().unwrap().contains(says), "{bad}: {v}");
+    }
+    server.alive();
+}
+
 fn png_header(w: u32, h: u32) -> Vec<u8> {
     let mut ihdr = w.to_be_bytes().to_vec();
     ihdr.extend(h.to_be_bytes());
@@ -444,13 +513,22 @@ fn serve_refuses_bad_flags_and_warns_when_bound_beyond_this_machine() {
     assert!(line.contains("no authentication"), "{line}");
 }
 
-/// Where Playwright is installed (`npm ci --prefix tests/e2e`, as `.ci/run` does).
+/// The folder of the browser test with Playwright's client installed from its lockfile
+/// (`npm ci`, once; `.ci/run` does it first), or `None` without Node, npm or Chromium.
 fn playwright() -> Option<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/e2e");
-    let found = root.join("node_modules/playwright-core").is_dir()
-        && Command::new("node").arg("--version").output().is_ok()
-        && Command::new("chromium").arg("--version").output().is_ok();
-    found.then_some(root)
+    let have = |tool: &str| Command::new(tool).arg("--version").output().is_ok();
+    if !(have("node") && have("chromium")) {
+        return None;
+    }
+    let installed = || root.join("node_modules/playwright-core").is_dir();
+    if !installed() && have("npm") {
+        let _ = Command::new("npm")
+            .args(["ci", "--no-audit", "--no-fund", "--loglevel=error"])
+            .current_dir(&root)
+            .status();
+    }
+    installed().then_some(root)
 }
 
 #[test]
@@ -488,6 +566,8 @@ fn the_page_works_in_headless_chromium_pick_drag_see_download() {
         w > 500 && h > 400,
         "the download is the full-size picture: {w} x {h}"
     );
+    let clip = std::fs::read(out.join("animation.mp4")).unwrap();
+    assert_eq!(&clip[4..8], b"ftyp", "the animation is an MP4");
     assert!(
         out.join("page.png").is_file(),
         "the screenshot is kept as an artefact"
