@@ -223,6 +223,33 @@ pub fn decode_depth(
     to_diopters(path, raw, opts)
 }
 
+/// A depth map from `values` (row-major, `width x height`, in `opts`' unit and scale),
+/// checked and converted as a depth file's values are: `integer` values take 0 as a hole,
+/// floats NaN. `path` names the values in errors (an array is not a file: its name).
+pub fn depth_from_values(
+    path: &Path,
+    width: usize,
+    height: usize,
+    values: Vec<f64>,
+    integer: bool,
+    opts: &DepthOptions,
+) -> Result<DepthRead, DepthFileError> {
+    check_scale(opts)?;
+    if values.len() != width * height {
+        return Err(format_err(
+            path,
+            format!("{} depth values for a {width} x {height} map", values.len()),
+        ));
+    }
+    let raw = Raw {
+        width,
+        height,
+        values,
+        integer,
+    };
+    to_diopters(path, raw, opts)
+}
+
 fn to_diopters(path: &Path, raw: Raw, opts: &DepthOptions) -> Result<DepthRead, DepthFileError> {
     if let Some(expected) = opts.expected_size.filter(|&e| e != (raw.width, raw.height)) {
         return Err(DepthFileError::WrongSize {

@@ -250,6 +250,88 @@ pub fn read_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
     })
 }
 
+/// The shape and storage order of an image array: `(height, width)` grey or
+/// `(height, width, 3)` colour, C order (last index fastest) or Fortran order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArrayLayout {
+    /// Rows.
+    pub height: usize,
+    /// Columns.
+    pub width: usize,
+    /// 1 (grey, given to all three channels) or 3.
+    pub channels: usize,
+    /// First index fastest.
+    pub fortran: bool,
+}
+
+/// The linear R, G, B planes of an image array whose element `i` (in storage order) is
+/// `get(i)`, read as a `.npy` image is: integer arrays (`code_max` the largest code, 255 or
+/// 65535) are sRGB code values decoded by the tables PNG uses, float arrays linear light,
+/// each value checked to be finite and not negative. `path` names the array in errors.
+pub fn planes_of_array(
+    path: &Path,
+    layout: ArrayLayout,
+    code_max: Option<u32>,
+    get: impl Fn(usize) -> f64 + Sync,
+) -> Result<([Vec<f32>; 3], Encoding), ImageFileError> {
+    let ArrayLayout {
+        height,
+        width,
+        channels: nc,
+        fortran,
+    } = layout;
+    if nc != 1 && nc != 3 {
+        return Err(format_err(
+            path,
+            format!("image array has {nc} channels, expected 3 (or a grey (H, W) array)"),
+        ));
+    }
+    check_size(path, width as u64, height as u64)?;
+    let n = width * height;
+    // Where channel `c` of pixel `p` is stored; a grey array gives its one value to all three.
+    let at = |p: usize, c: usize| {
+        let c = c.min(nc - 1);
+        if fortran {
+            // First index fastest: row, then column, then channel.
+            p / width + (p % width) * height + c * n
+        } else {
+            p * nc + c
+        }
+    };
+    // Integer arrays are sRGB code values, decoded by the tables PNG uses so that the same
+    // codes give the same light; the dtype bounds the codes, so the look-up cannot miss.
+    let (lut, encoding) = match code_max {
+        Some(max) => (Some(srgb_decode_table(max)), Encoding::Srgb),
+        None => (None, Encoding::Linear),
+    };
+    if lut.is_none() {
+        // Checked on the stored value: a float64 beyond f32's range is refused, not made
+        // infinite.
+        let bad = (0..n)
+            .into_par_iter()
+            .find_first(|&p| (0..3).any(|c| !is_colour(get(at(p, c)))));
+        if let Some(p) = bad {
+            let v = (0..3).map(|c| get(at(p, c))).find(|v| !is_colour(*v));
+            return Err(bad_colour(path, p, width, v.expect("a bad channel")));
+        }
+    }
+    let channels: [Vec<f32>; 3] = std::array::from_fn(|c| {
+        let mut plane = Vec::with_capacity(n);
+        (0..n)
+            .into_par_iter()
+            .map(|p| {
+                let v = get(at(p, c));
+                match &lut {
+                    Some(lut) => lut[v as usize],
+                    None => v as f32,
+                }
+            })
+            .collect_into_vec(&mut plane);
+        plane
+    });
+    Ok((channels, encoding))
+}
+
 /// Whether a linear value is a colour: finite and not negative.
 fn is_colour(v: f64) -> bool {
     v.is_finite() && v >= 0.0
@@ -345,50 +427,18 @@ fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
             ))
         }
     };
-    check_size(path, width as u64, height as u64)?;
-    let n = width * height;
-    // Where channel `c` of pixel `p` is stored; a grey array gives its one value to all three.
-    let at = |p: usize, c: usize| {
-        let c = c.min(nc - 1);
-        if arr.fortran {
-            // First index fastest: row, then column, then channel.
-            p / width + (p % width) * height + c * n
-        } else {
-            p * nc + c
-        }
+    let layout = ArrayLayout {
+        height,
+        width,
+        channels: nc,
+        fortran: arr.fortran,
     };
-    // Integer arrays are sRGB code values, decoded by the tables PNG uses so that the same
-    // codes give the same light; the dtype bounds the codes, so the look-up cannot miss.
-    let (lut, encoding) = match arr.dtype {
-        NpyDtype::U1 => (Some(srgb_decode_table(u8::MAX as u32)), Encoding::Srgb),
-        NpyDtype::U2 => (Some(srgb_decode_table(u16::MAX as u32)), Encoding::Srgb),
-        NpyDtype::F4 | NpyDtype::F8 => (None, Encoding::Linear),
+    let code_max = match arr.dtype {
+        NpyDtype::U1 => Some(u8::MAX as u32),
+        NpyDtype::U2 => Some(u16::MAX as u32),
+        NpyDtype::F4 | NpyDtype::F8 => None,
     };
-    if lut.is_none() {
-        // Checked on the stored value: a float64 beyond f32's range is refused, not made
-        // infinite.
-        let bad = (0..n)
-            .into_par_iter()
-            .find_first(|&p| (0..3).any(|c| !is_colour(arr.get(at(p, c)))));
-        if let Some(p) = bad {
-            let v = (0..3).map(|c| arr.get(at(p, c))).find(|v| !is_colour(*v));
-            return Err(bad_colour(path, p, width, v.expect("a bad channel")));
-        }
-    }
-    let channels: [Vec<f32>; 3] = std::array::from_fn(|c| {
-        let mut plane = Vec::with_capacity(n);
-        (0..n)
-            .into_par_iter()
-            .map(|p| {
-                let v = arr.get(at(p, c));
-                match &lut {
-                    Some(lut) => lut[v as usize],
-                    None => v as f32,
-                }
-            })
-            .collect_into_vec(&mut plane);
-        plane
-    });
+    let (channels, encoding) = planes_of_array(path, layout, code_max, |i| arr.get(i))?;
     Ok(DecodedImage {
         width,
         height,

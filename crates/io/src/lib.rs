@@ -26,3 +26,4 @@ mod zernike_terms;
 pub use atomic::{write_atomic, write_bytes_atomic, WriteError};
 pub use eye_file::{resolve_eye, resolve_eye_with, EyeFileError};
 pub use png_write::encode_png;
+pub use zernike_terms::{ansi_from_ordered, parse_ordering};

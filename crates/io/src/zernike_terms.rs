@@ -143,3 +143,36 @@ pub(crate) fn collect(terms: &[Term]) -> Result<Vec<f64>, (usize, String)> {
         .map(|k| k.map_or(0.0, |k| terms[k].value_um))
         .collect())
 }
+
+/// ANSI coefficients (um, from j = 0) of `coefficients_um` listed in `ordering` from its first
+/// index (ANSI from piston, the others from 1), scaled to unit-RMS ANSI terms and checked as a
+/// table's would be (each index a mode of radial order at most `max_order`, each value at
+/// most [`MAX_COEFFICIENT_UM`]); the problem in words otherwise.
+pub fn ansi_from_ordered(
+    coefficients_um: &[f64],
+    ordering: Ordering,
+    max_order: u32,
+) -> Result<Vec<f64>, String> {
+    let first = first_index(ordering);
+    let terms: Vec<Term> = coefficients_um
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            let j = first + k;
+            let (_, term) = index_term(j, ordering, max_order)?;
+            Ok(Term {
+                mode: term.mode,
+                value_um: c * term.scale,
+                place: format!("coefficient {k}"),
+                what: format!("coefficient {k} (index j = {j} in {ordering} ordering)"),
+            })
+        })
+        .collect::<Result<_, String>>()?;
+    if let Some(k) = coefficients_um.iter().position(|c| !c.is_finite()) {
+        return Err(format!(
+            "coefficient {k} is {}: coefficients must be finite",
+            coefficients_um[k]
+        ));
+    }
+    collect(&terms).map_err(|(_, why)| why)
+}
