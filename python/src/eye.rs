@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -192,17 +192,17 @@ impl PyEye {
     #[allow(clippy::too_many_arguments)]
     fn fit_slopes(
         py: Python<'_>,
-        x_mm: PyReadonlyArray1<'_, f64>,
-        y_mm: PyReadonlyArray1<'_, f64>,
-        sx: PyReadonlyArray1<'_, f64>,
-        sy: PyReadonlyArray1<'_, f64>,
+        x_mm: Vec<f64>,
+        y_mm: Vec<f64>,
+        sx: Vec<f64>,
+        sy: Vec<f64>,
         pupil_mm: f64,
         order: i64,
         wavelength_nm: f64,
         lenslet_mm: Option<f64>,
         name: &str,
     ) -> PyResult<PyEye> {
-        let cols = [&x_mm, &y_mm, &sx, &sy].map(|a| a.as_array().to_vec());
+        let cols = [x_mm, y_mm, sx, sy];
         let n = cols[0].len();
         for (label, c) in ["y_mm", "sx", "sy"].iter().zip(&cols[1..]) {
             if c.len() != n {

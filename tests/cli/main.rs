@@ -10,6 +10,7 @@ mod cli_eye_csv;
 mod cli_files;
 mod cli_night;
 mod cli_psf;
+mod cli_python;
 mod cli_refract;
 mod cli_render;
 mod cli_report;
