@@ -5,7 +5,8 @@
 
 Each picture `NAME.npy` (float32 linear (H, W, 3), or uint8 sRGB) needs `NAME-depth.npy`
 (metres, (H, W)). One task per eye renders all the pictures with one Simulator, so each
-depth plane's PSFs are computed once per eye, not once per picture; the GIL is released
+depth plane's PSFs are computed once per eye for all pictures of one sampling (same width at
+this field of view), not once per picture; the GIL is released
 while rendering, so threads of one worker render in parallel too.
 """
 

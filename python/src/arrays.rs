@@ -107,38 +107,48 @@ pub fn depth_map(
             .map(|r| r.depth)
             .map_err(value_error)
     };
-    if let Ok(m) = depth_m.extract::<f64>() {
-        return read(vec![m; w * h], w, h);
-    }
-    fn values<T: numpy::Element + Copy + Into<f64>>(
-        a: &PyReadonlyArrayDyn<'_, T>,
-    ) -> PyResult<(Vec<f64>, usize, usize)> {
-        let view = a.as_array();
-        match view.shape() {
-            [dh, dw] => {
-                let (dh, dw) = (*dh, *dw);
-                Ok((view.iter().map(|&v| v.into()).collect(), dw, dh))
-            }
-            s => Err(value_error(format!(
-                "{DEPTH}: array has shape {s:?}, expected (H, W) metres, or one number"
-            ))),
+    if depth_m.extract::<bool>().is_err() {
+        if let Ok(m) = depth_m.extract::<f64>() {
+            return read(vec![m; w * h], w, h);
         }
     }
-    let (v, dw, dh) = if let Ok(a) = depth_m.extract::<PyReadonlyArrayDyn<'_, f32>>() {
-        values(&a)?
+    // The shape is checked before any value is copied: a huge map of another picture (or a
+    // broadcast view of one number) is refused, not read.
+    let shape: Vec<usize> = match depth_m.getattr("shape").and_then(|s| s.extract()) {
+        Ok(s) => s,
+        Err(_) => {
+            return Err(value_error(format!(
+                "{DEPTH}: give metres as a float32 or float64 (H, W) array or one number, got {}",
+                describe(depth_m)
+            )))
+        }
+    };
+    match shape.as_slice() {
+        [dh, dw] if (*dw, *dh) == (w, h) => {}
+        [dh, dw] => {
+            return Err(value_error(format!(
+                "{DEPTH}: the depth map is {dw} x {dh} px, the image {w} x {h} px (width x height)"
+            )))
+        }
+        s => {
+            return Err(value_error(format!(
+                "{DEPTH}: array has shape {s:?}, expected (H, W) metres, or one number"
+            )))
+        }
+    }
+    fn values<T: numpy::Element + Copy + Into<f64>>(a: &PyReadonlyArrayDyn<'_, T>) -> Vec<f64> {
+        a.as_array().iter().map(|&v| v.into()).collect()
+    }
+    let v = if let Ok(a) = depth_m.extract::<PyReadonlyArrayDyn<'_, f32>>() {
+        values(&a)
     } else if let Ok(a) = depth_m.extract::<PyReadonlyArrayDyn<'_, f64>>() {
-        values(&a)?
+        values(&a)
     } else {
         return Err(value_error(format!(
             "{DEPTH}: give metres as a float32 or float64 (H, W) array or one number, got {}",
             describe(depth_m)
         )));
     };
-    if (dw, dh) != (w, h) {
-        return Err(value_error(format!(
-            "{DEPTH}: the depth map is {dw} x {dh} px, the image {w} x {h} px (width x height)"
-        )));
-    }
     read(v, w, h)
 }
 
@@ -160,7 +170,20 @@ pub fn arcmin_per_px(
 ) -> PyResult<f64> {
     let angular = match (arcmin_per_px, fov_deg) {
         (Some(a), None) => raster::AngularSize::ArcminPerPx(a),
-        (None, Some(f)) => raster::AngularSize::FovDeg(f),
+        (None, Some(f)) => {
+            let a = raster::AngularSize::FovDeg(f)
+                .arcmin_per_px(w, h)
+                .map_err(|e| value_error(format!("fov_deg {f}: {e}")))?;
+            // A field spread over few pixels makes them wider than the renderer takes: the
+            // message names the argument given.
+            if a > optics::psf::options::MAX_ARCMIN_PER_PX {
+                return Err(value_error(format!(
+                    "fov_deg {f}: over {w} px a pixel is {a:.3} arcmin wide, more than the {} vsi renders",
+                    optics::psf::options::MAX_ARCMIN_PER_PX
+                )));
+            }
+            return Ok(a);
+        }
         (None, None) => {
             return Err(value_error(
                 "give the picture's angular size: arcmin_per_px or fov_deg",

@@ -25,6 +25,11 @@ const PHOTOPIC_PEAK_NM: f64 = 555.0;
 /// Radial order of a slope fit when none is asked for: 27 terms, what clinical
 /// aberrometers report.
 const DEFAULT_FIT_ORDER: u32 = 6;
+// Signatures spell their defaults as literals (Python shows them in help and inspect); these
+// keep the literals equal to the constants they stand for.
+const _: () = assert!(DEFAULT_FIT_ORDER == 6);
+const _: () = assert!(PHOTOPIC_PEAK_NM == 555.0);
+const _: () = assert!(DEFAULT_RAYS == 2097152);
 
 /// One eye's optics: its wave aberration (Zernike coefficients, ANSI order, um) over the
 /// pupil and at the wavelength of the measurement.
@@ -188,7 +193,7 @@ impl PyEye {
     /// `order` over `pupil_mm`, as `vsi eye fit` fits them. `lenslet_mm`: the lenslet pitch,
     /// to fit slopes averaged over each lenslet rather than taken at its centre.
     #[staticmethod]
-    #[pyo3(signature = (x_mm, y_mm, sx, sy, pupil_mm, order=DEFAULT_FIT_ORDER as i64, *, wavelength_nm=PHOTOPIC_PEAK_NM, lenslet_mm=None, name="fit"))]
+    #[pyo3(signature = (x_mm, y_mm, sx, sy, pupil_mm, order=6, *, wavelength_nm=555.0, lenslet_mm=None, name="fit"))]
     #[allow(clippy::too_many_arguments)]
     fn fit_slopes(
         py: Python<'_>,
@@ -315,7 +320,7 @@ impl PyEye {
     /// the display primaries, each with its chromatic focus). `object_D`: the object's
     /// vergence (0 = infinity, 2.5 = 40 cm); `accommodation_D` relative to the measured
     /// state.
-    #[pyo3(signature = (arcmin_per_px, size, object_D=0.0, *, accommodation_D=0.0, pupil_mm=None, wavelength_nm=None, method="auto", rgb=false, keep_tilt=false, stiles_crawford=None, rays=DEFAULT_RAYS as i64))]
+    #[pyo3(signature = (arcmin_per_px, size, object_D=0.0, *, accommodation_D=0.0, pupil_mm=None, wavelength_nm=None, method="auto", rgb=false, keep_tilt=false, stiles_crawford=None, rays=2097152))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn psf<'py>(
         &self,
@@ -374,6 +379,15 @@ impl PyEye {
 
     /// Writes the eye as a JSON eye file (the format `vsi` and `Eye.load` read).
     fn save(&self, path: PathBuf) -> PyResult<()> {
+        if !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            return Err(value_error(format!(
+                "{}: an eye is saved as a JSON eye file: give a name ending in .json",
+                path.display()
+            )));
+        }
         vsi_io::eye_file::write_eye_json(&path, &self.eye).map_err(eye_file_error)
     }
 

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use optics::correction::{Correction, Lens, SPECTACLE_VERTEX_MM};
-use optics::psf::options::{DEFAULT_RAYS, MAX_RAYS};
+use optics::psf::options::MAX_RAYS;
 use optics::refraction::SpheroCylinder;
 use optics::straylight::{Straylight, DEFAULT_PIGMENTATION};
 use render::simulator::options::MONO_WAVELENGTH_NM;
@@ -29,15 +29,11 @@ pub struct PySimulator {
 /// `correct` and `rx` as a correction.
 fn correction(
     correct: Option<&str>,
-    rx: Option<(f64, f64, f64)>,
+    rx: Option<Vec<f64>>,
     vertex_mm: Option<f64>,
     add_d: Option<f64>,
 ) -> PyResult<Correction> {
-    let how = match (correct, rx) {
-        (Some(c), _) => c.to_ascii_lowercase(),
-        (None, Some(_)) => "rx".to_string(),
-        (None, None) => "none".to_string(),
-    };
+    let how = correct.unwrap_or("none").to_ascii_lowercase();
     if how != "rx" && (rx.is_some() || vertex_mm.is_some() || add_d.is_some()) {
         return Err(value_error(format!(
             "rx, vertex_mm and add_D are for correct=\"rx\", not correct={how:?}"
@@ -47,10 +43,10 @@ fn correction(
         "none" => Ok(Correction::None),
         "sphcyl" => Ok(Correction::SphCyl),
         "rx" => {
-            let Some((sphere_d, cylinder_d, axis_deg)) = rx else {
-                return Err(value_error(
-                    "correct=\"rx\" needs rx=(sphere_D, cylinder_D, axis_deg), the lenses worn",
-                ));
+            let Some(&[sphere_d, cylinder_d, axis_deg]) = rx.as_deref() else {
+                return Err(value_error(format!(
+                    "correct=\"rx\" needs rx=(sphere_D, cylinder_D, axis_deg), the lenses worn, got {rx:?}"
+                )));
             };
             let rx = SpheroCylinder {
                 sphere_d,
@@ -116,7 +112,7 @@ impl PySimulator {
     /// `straylight`, `starburst`, the PSF `method`, the depth plane spacing `spacing_D`,
     /// `exact` (every layer at full resolution) and `edge_matting`.
     #[new]
-    #[pyo3(signature = (eye, *, pupil_mm=None, accommodation_D=None, fixate_m=None, age=None, mono=false, wavelength_nm=None, correct=None, rx=None, vertex_mm=None, add_D=None, straylight=None, starburst=false, method="auto", rays=DEFAULT_RAYS as i64, spacing_D=None, exact=false, edge_matting=true, keep_tilt=false))]
+    #[pyo3(signature = (eye, *, pupil_mm=None, accommodation_D=None, fixate_m=None, age=None, mono=false, wavelength_nm=None, correct=None, rx=None, vertex_mm=None, add_D=None, straylight=None, starburst=false, method="auto", rays=2097152, spacing_D=None, exact=false, edge_matting=true, keep_tilt=false))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         eye: &PyEye,
@@ -127,7 +123,7 @@ impl PySimulator {
         mono: bool,
         wavelength_nm: Option<f64>,
         correct: Option<&str>,
-        rx: Option<(f64, f64, f64)>,
+        rx: Option<Vec<f64>>,
         vertex_mm: Option<f64>,
         add_D: Option<f64>,
         straylight: Option<&Bound<'_, PyAny>>,
@@ -198,7 +194,10 @@ impl PySimulator {
         let sim = &self.sim;
         let seen = py
             .detach(|| sim.render(&picture, &depth, &Silent))
-            .map_err(value_error)?;
+            .map_err(|e| match e {
+                render::SimulateError::TooNear { .. } => value_error(format!("depth_m: {e}")),
+                other => value_error(other),
+            })?;
         Ok(image_array(py, &seen.image))
     }
 
@@ -206,20 +205,32 @@ impl PySimulator {
     #[pyo3(signature = (depth_m, *, fill_holes=false))]
     #[allow(non_snake_case)]
     fn planes_D(&self, depth_m: &Bound<'_, PyAny>, fill_holes: bool) -> PyResult<Vec<f64>> {
-        let (w, h) = match depth_m.getattr("shape") {
-            Ok(s) => {
-                let s: Vec<usize> = s.extract()?;
-                match s.as_slice() {
-                    [h, w] => (*w, *h),
-                    _ => {
-                        return Err(value_error(format!(
-                            "depth_m: array has shape {s:?}, expected (H, W)"
-                        )))
-                    }
+        let number = depth_m.extract::<bool>().is_err() && depth_m.extract::<f64>().is_ok();
+        let (w, h) = if number {
+            (1, 1)
+        } else {
+            let s: Vec<usize> =
+                depth_m
+                    .getattr("shape")
+                    .and_then(|s| s.extract())
+                    .map_err(|_| {
+                        value_error("depth_m: give an (H, W) array of metres or one number")
+                    })?;
+            match s.as_slice() {
+                [h, w] => (*w, *h),
+                _ => {
+                    return Err(value_error(format!(
+                        "depth_m: array has shape {s:?}, expected (H, W)"
+                    )))
                 }
             }
-            Err(_) => (1, 1),
         };
+        if (w as u64).saturating_mul(h as u64) > vsi_io::image_file::MAX_PIXELS {
+            return Err(value_error(format!(
+                "depth_m: {w} x {h} px is more than the {} pixels vsi renders",
+                vsi_io::image_file::MAX_PIXELS
+            )));
+        }
         let depth = depth_map(depth_m, w, h, fill_holes)?;
         self.sim.plan(&depth).map_err(value_error)
     }

@@ -190,7 +190,11 @@ def test_the_gil_is_released_while_rendering():
         (lambda: vsi.Simulator(vsi.Eye.preset("normal"), accommodation_D=1, fixate_m=2), "not both"),
         (lambda: vsi.Simulator(vsi.Eye.preset("normal"), correct="rx"), "rx=("),
         (lambda: vsi.Simulator(vsi.Eye.preset("normal"), correct="glasses"), "glasses"),
-        (lambda: vsi.Simulator(vsi.Eye.preset("normal"), rx=(-2, -1, 200)), "axis"),
+        (lambda: vsi.Simulator(vsi.Eye.preset("normal"), correct="rx", rx=(-2, -1, 200)), "axis"),
+        (lambda: vsi.Simulator(vsi.Eye.preset("normal"), rx=(-2, -1, 20)), 'correct="rx"'),
+        (lambda: vsi.Eye.preset("normal").save("eye.toml"), ".json"),
+        # A broadcast view claims 3.6e9 values: refused from its shape, never copied.
+        (lambda: vsi.Simulator(vsi.Eye.preset("normal"), mono=True).planes_D(np.broadcast_to(2.0, (60000, 60000))), "pixels"),
         (lambda: vsi.Simulator(vsi.Eye.preset("normal"), straylight="cie"), "age"),
         (lambda: vsi.Simulator(vsi.Eye.preset("normal"), method="magic"), "magic"),
         (lambda: vsi.Eye.from_zernike([0, 0, 0, 0, float("nan")], 5, 555), "finite"),
@@ -217,6 +221,8 @@ def test_bad_settings_raise_value_error(make, says):
         (np.ones((8, 8, 3), np.int32), 2.0, {}, "uint8"),
         ("picture.png", 2.0, {}, "numpy array"),
         (np.ones((8, 8, 3), np.float32), np.ones((4, 8)), {}, "4 px"),
+        (np.ones((8, 8, 3), np.float32), np.broadcast_to(2.0, (60000, 60000)), {}, "60000 x 60000"),
+        (np.ones((8, 8, 3), np.float32), 2.0, {"arcmin_per_px": None, "fov_deg": 179}, "fov_deg"),
         (np.ones((8, 8, 3), np.float32), -1.0, {}, "negative"),
         (np.ones((8, 8, 3), np.float32), 0.001, {}, "nearer"),
         (np.ones((8, 8, 3), np.float32), np.full((8, 8), np.nan), {}, "hole"),
@@ -232,6 +238,12 @@ def test_bad_pictures_raise_value_error(image, depth, kw, says):
     with pytest.raises(ValueError) as e:
         sim.render(image, depth, **args)
     assert says in str(e.value), str(e.value)
+
+
+def test_numbers_of_any_kind_are_a_flat_depth():
+    sim = vsi.Simulator(vsi.Eye.preset("normal"), mono=True)
+    for d in [2, 2.0, np.float32(2), np.float64(2), np.array(2.0)]:
+        assert sim.planes_D(d) == sim.planes_D(2.0), repr(d)
 
 
 def test_holes_are_filled_when_asked():

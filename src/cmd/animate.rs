@@ -16,8 +16,9 @@ use optics::psf::Method;
 use optics::straylight::Straylight;
 use optics::Eye;
 use raster::AngularSize;
-use render::simulator::Silent;
+use render::simulator::{Cancel, Silent};
 use render::{Accommodation, DepthMap, LinearImage, SimulateOptions, Simulator};
+use std::sync::atomic::AtomicBool;
 use vsi_io::image_file::read_image;
 
 use super::clip::{self, ClipOutputArgs, FrameBar};
@@ -178,7 +179,12 @@ pub fn play(
     hold: usize,
     writer: &mut vsi_io::video::VideoWriter,
     frame: &dyn Fn(),
+    cancel: &AtomicBool,
 ) -> Result<Vec<serde_json::Value>> {
+    let progress = Cancel {
+        inner: Silent,
+        flag: cancel,
+    };
     let mut frames_json = Vec::new();
     let mut index = 0u64;
     let last = steps.len() - 1;
@@ -188,7 +194,7 @@ pub fn play(
             Some(p) if step.repeat => p,
             _ => step
                 .simulator
-                .render(image, depth, &Silent)
+                .render(image, depth, &progress)
                 .map_err(flag_error)
                 .with_context(|| format!("frame {index}"))?,
         };
@@ -280,6 +286,12 @@ pub fn positions(ease: Ease, moving: usize) -> Vec<f64> {
 
 /// Runs `vsi animate`.
 pub fn run(cmd: &AnimateCommand) -> Result<()> {
+    run_cancellable(cmd, &AtomicBool::new(false))
+}
+
+/// [`run`], stopping between the planes of a frame once `cancel` is set (a web client that
+/// went away); nothing is written then.
+pub fn run_cancellable(cmd: &AnimateCommand, cancel: &AtomicBool) -> Result<()> {
     let (common, kind) = match cmd {
         AnimateCommand::FocusPull(a) => (&a.common, "focus-pull"),
         AnimateCommand::Pupil(a) => (&a.common, "pupil"),
@@ -376,7 +388,15 @@ pub fn run(cmd: &AnimateCommand) -> Result<()> {
             "mono"
         },
     );
-    let frames_json = play(steps, &image, &depth, hold, &mut writer, &|| bar.frame())?;
+    let frames_json = play(
+        steps,
+        &image,
+        &depth,
+        hold,
+        &mut writer,
+        &|| bar.frame(),
+        cancel,
+    )?;
     let fps_run = bar.finish(total);
     let json = serde_json::json!({
         "vsi_version": env!("CARGO_PKG_VERSION"),

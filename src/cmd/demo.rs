@@ -323,7 +323,15 @@ fn focus_pull(dir: &Path, image: &render::LinearImage, depth: &render::DepthMap)
         frames,
         &settings,
     )?;
-    super::animate::play(steps, image, depth, PULL_HOLD_FRAMES, &mut writer, &|| {})?;
+    super::animate::play(
+        steps,
+        image,
+        depth,
+        PULL_HOLD_FRAMES,
+        &mut writer,
+        &|| {},
+        &std::sync::atomic::AtomicBool::new(false),
+    )?;
     writer
         .finish()
         .map_err(|e| anyhow::Error::new(crate::exit::Failure(e.to_string())))?;

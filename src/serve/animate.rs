@@ -130,6 +130,7 @@ fn scene_files(
             distance_m,
             fov_deg,
             arcmin_per_px,
+            ..
         } => {
             let img = photo_file(state, "image", image, UploadKind::Image)?;
             let mut w = words(&["--image", &img.path.display().to_string()]);
@@ -146,6 +147,7 @@ fn scene_files(
                     w.extend([flag.to_string(), v.to_string()]);
                 }
             }
+            w.extend(scene.depth_flags());
             Ok((w, Vec::new()))
         }
     }
@@ -176,7 +178,11 @@ fn without(flags: &[String], drop: &[&str]) -> Vec<String> {
 }
 
 /// `vsi animate` of the request: the clip's bytes and its file extension.
-pub fn animate(state: &State, req: &AnimateRequest) -> Result<(Vec<u8>, &'static str)> {
+pub fn animate(
+    state: &State,
+    req: &AnimateRequest,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<(Vec<u8>, &'static str)> {
     let check = RenderRequest {
         scene: req.scene.clone(),
         sides: req.sides.clone(),
@@ -234,7 +240,8 @@ pub fn animate(state: &State, req: &AnimateRequest) -> Result<(Vec<u8>, &'static
     line.extend(scene_words);
     let out = state.dir.join(format!("{}.{ext}", state.new_id("clip")));
     line.extend(words(&["--quiet", "-o", &out.display().to_string()]));
-    let done = parse::<AnimateLine>(&line).and_then(|a| cmd::animate::run(&a.command));
+    let done =
+        parse::<AnimateLine>(&line).and_then(|a| cmd::animate::run_cancellable(&a.command, cancel));
     let bytes = done.and_then(|_| std::fs::read(&out).context("the animation"));
     for f in made.iter().chain([&out, &out.with_extension("json")]) {
         let _ = std::fs::remove_file(f);

@@ -69,8 +69,11 @@ fn body_error(status: StatusCode, text: String, limit: usize) -> ApiError {
                 limit >> 20
             ),
         )
-    } else {
+    } else if status == StatusCode::UNSUPPORTED_MEDIA_TYPE {
         ApiError::new(status, text)
+    } else {
+        // Syntax, types and unknown fields alike are bad input: 400, as the API promises.
+        ApiError::new(StatusCode::BAD_REQUEST, text)
     }
 }
 
@@ -279,7 +282,7 @@ async fn animate(
 ) -> Result<Response, ApiError> {
     let limit = state.max_body_bytes;
     let Json(req) = body.map_err(|e| body_error(e.status(), e.body_text(), limit))?;
-    let (bytes, ext) = in_slot(&state, move |s, _| animate::animate(s, &req)).await?;
+    let (bytes, ext) = in_slot(&state, move |s, cancel| animate::animate(s, &req, cancel)).await?;
     let kind = if ext == "mp4" {
         "video/mp4"
     } else {

@@ -192,7 +192,7 @@ pub fn render(state: &State, req: &RenderRequest, cancel: &AtomicBool) -> Result
         "note": "each side's command makes this picture's side from your own files; \
                  settings is what vsi render writes beside its picture",
         "preview_shrink": factor,
-        "request": serde_json::to_value(RequestEcho(req))?,
+        "request": serde_json::to_value(req)?,
         "sides": sides,
     });
     let (w, h) = (picture.width(), picture.height());
@@ -214,23 +214,6 @@ pub fn render(state: &State, req: &RenderRequest, cancel: &AtomicBool) -> Result
         "seconds": started.elapsed().as_secs_f64(),
         "simulators_made": state.simulators.made(),
     }))
-}
-
-/// The request as sent, for the settings (its `serde_json::Value` form).
-struct RequestEcho<'a>(&'a RenderRequest);
-
-impl serde::Serialize for RequestEcho<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        let r = self.0;
-        let v = json!({
-            "scene": format!("{:?}", r.scene),
-            "sides": r.sides.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>(),
-            "preview": r.preview,
-            "tonemap": r.tonemap,
-            "exposure": r.exposure,
-        });
-        v.serialize(s)
-    }
 }
 
 /// One side rendered.
@@ -297,6 +280,7 @@ fn render_side(
             distance_m,
             fov_deg,
             arcmin_per_px,
+            ..
         } => {
             let img = photo_file(state, "image", image, UploadKind::Image)?;
             let mut server = words(&["--image", &img.path.display().to_string()]);
@@ -320,6 +304,9 @@ fn render_side(
                         w.extend([flag.to_string(), v.to_string()]);
                     }
                 }
+            }
+            for w in [&mut server, &mut shown_scene] {
+                w.extend(req.scene.depth_flags());
             }
             server.push("--quiet".into());
             let mut shown = words(&["vsi", "render"]);
@@ -450,10 +437,21 @@ fn scene_inputs(
 pub fn eye_numbers(state: &State, side: &SideRequest) -> Result<Value> {
     let (eye_server, _, _) = eye_words(state, &side.eye)?;
     let mut line = vec!["vsi acuity".to_string()];
-    line.extend(eye_server);
+    line.extend(eye_server.iter().cloned());
     line.extend(side.acuity_flags()?);
     let a = parse::<AcuityLine>(&line)?.args;
     let eye = a.eye.resolve()?;
+    // Every setting of the side is checked as a render checks it, those the numbers do not
+    // use too, so that the numbers are never shown beside settings a render refuses.
+    let mut render_line = vec!["vsi render".to_string()];
+    render_line.extend(eye_server);
+    render_line.extend(words(&["--image", "unused.png", "--distance-m", "1"]));
+    render_line.extend(side.flags()?);
+    render_line.extend(words(&["-o", "unused.png"]));
+    let r = parse::<RenderLine>(&render_line)?.args;
+    for opts in r.sim.options(1, optics::psf::Method::Auto)? {
+        render::Simulator::new(&eye, &opts).map_err(cmd::sim_args::flag_error)?;
+    }
     let at_pupil = optics::psf::PsfOptions {
         pupil_mm: a.pupil_mm,
         keep_tilt: true,
@@ -494,7 +492,20 @@ pub fn report(state: &State, sides: &[SideRequest]) -> Result<Vec<u8>> {
         }
         line.extend(["--compare".to_string(), e[0].clone()]);
     }
+    // A report shows its eyes at one pupil and one age, each uncorrected and with its best
+    // glasses: a second side that asks for another pupil or age is refused, not ignored.
     let s = &sides[0];
+    if let Some(b) = sides.get(1) {
+        if b.pupil_mm != s.pupil_mm || b.age != s.age {
+            bail!(
+                "a report shows both eyes at one pupil and one age: sides[0] has pupil {} and age {}, sides[1] pupil {} and age {}; give both the same, or report one eye",
+                shown(&s.pupil_mm),
+                shown(&s.age.map(Value::from)),
+                shown(&b.pupil_mm),
+                shown(&b.age.map(Value::from))
+            );
+        }
+    }
     if let Some(Value::Number(n)) = &s.pupil_mm {
         line.extend(["--pupil-mm".into(), n.to_string()]);
     }
@@ -504,7 +515,20 @@ pub fn report(state: &State, sides: &[SideRequest]) -> Result<Vec<u8>> {
     line.extend(["--quiet".into(), "-o".into(), out.display().to_string()]);
     let r = parse::<ReportLine>(&line)?.args;
     let done = cmd::clinic::run(&r);
-    let bytes = done.and_then(|_| std::fs::read(&out).context("the report"));
+    let bytes = done.and_then(|_| std::fs::read_to_string(&out).context("the report"));
     let _ = std::fs::remove_file(&out);
-    bytes
+    // The page names uploads as the user knows them, not by the server's private paths.
+    let mut html = bytes?;
+    for (server, user) in state.upload_names() {
+        html = html.replace(server.as_str(), &user);
+    }
+    Ok(html.into_bytes())
+}
+
+/// A setting as the user gave it, for a message: its value, or "the default".
+fn shown(v: &Option<Value>) -> String {
+    match v {
+        Some(v) => v.to_string(),
+        None => "the default".to_string(),
+    }
 }

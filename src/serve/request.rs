@@ -8,7 +8,7 @@
 //! user to run on their own files (the uploads under the names they had).
 
 use anyhow::{bail, Result};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 /// Bundled scenes the page offers, by the name of their file in `scenes/`.
@@ -42,7 +42,7 @@ pub const DEFAULT_PREVIEW_PX: usize = 320;
 pub const MIN_PREVIEW_PX: usize = 64;
 
 /// A render: one scene seen by one eye, or by two side by side.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RenderRequest {
     /// What is looked at.
@@ -62,7 +62,7 @@ pub struct RenderRequest {
 }
 
 /// The scene of a render.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SceneRequest {
     /// An eye chart at a distance (`vsi chart`).
@@ -101,7 +101,34 @@ pub enum SceneRequest {
         /// Or arcmin per pixel (`--arcmin-per-px`).
         #[serde(default)]
         arcmin_per_px: Option<f64>,
+        /// Unit of the depth map's values: m, mm or diopters (`--depth-unit`, default m).
+        #[serde(default)]
+        depth_unit: Option<String>,
+        /// Fill the depth map's holes from the nearest depths (`--fill-holes`).
+        #[serde(default)]
+        fill_holes: bool,
     },
+}
+
+impl SceneRequest {
+    /// A photo's depth-reading flags (`--depth-unit`, `--fill-holes`), none for other scenes.
+    pub fn depth_flags(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let SceneRequest::Photo {
+            depth_unit,
+            fill_holes,
+            ..
+        } = self
+        {
+            if let Some(u) = depth_unit {
+                out.extend(["--depth-unit".to_string(), u.clone()]);
+            }
+            if *fill_holes {
+                out.push("--fill-holes".to_string());
+            }
+        }
+        out
+    }
 }
 
 fn default_chart() -> String {
@@ -113,7 +140,7 @@ fn default_chart_distance() -> f64 {
 }
 
 /// One side: an eye and how it looks.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SideRequest {
     /// A preset name, or the id of an uploaded eye.

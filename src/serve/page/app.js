@@ -141,7 +141,13 @@ function sceneRequest() {
   if (v === "photo") {
     const s = { kind: "photo", image: photo.image, fov_deg: Number($("#photo-fov").value) };
     const m = $("#photo-distance").value;
-    if (photo.depth && !m) s.depth = photo.depth; else s.distance_m = Number(m || 2);
+    if (photo.depth && !m) {
+      s.depth = photo.depth;
+      s.depth_unit = $("#photo-depth-unit").value;
+      if ($("#photo-fill-holes").checked) s.fill_holes = true;
+    } else {
+      s.distance_m = Number(m || 2);
+    }
     return s;
   }
   return { kind: "scene", name: v };
@@ -202,9 +208,10 @@ async function render(preview, attempt = 0) {
   ctl.preview = preview;
   inflight = ctl;
   status(preview ? "Preview..." : "Rendering...");
+  const req = request(preview);
   let res;
   try {
-    res = await api("/api/render", request(preview), ctl.signal);
+    res = await api("/api/render", req, ctl.signal);
   } catch (e) {
     if (e.name !== "AbortError") status(`The server did not answer: ${e.message}`, true);
     return;
@@ -217,6 +224,7 @@ async function render(preview, attempt = 0) {
       if (inflight === null) render(false, attempt + 1);
     } else if (res.status !== 503) {
       status(res.json.error, true);
+      if (!preview) staleResult();
     }
     return;
   }
@@ -229,14 +237,29 @@ async function render(preview, attempt = 0) {
   img.dataset.renders = String(renderCount);
   img.dataset.result = j.id;
   img.classList.toggle("preview", j.preview);
+  img.classList.remove("stale");
   if (!j.preview) {
     for (const [id, url] of [["#download-png", j.png], ["#download-exr", j.exr], ["#download-settings", j.settings]]) {
       $(id).href = url;
       $(id).classList.remove("disabled");
     }
   }
+  const flat = req.scene.kind === "photo" && req.scene.distance_m !== undefined && !$("#photo-distance").value;
   const who = j.sides.map((s) => `${s.label}: ${s.pupil_mm.toFixed(1)} mm pupil, ${s.planes} depth plane${s.planes === 1 ? "" : "s"}${s.correction ? ", " + s.correction : ""}`);
-  status(`${j.preview ? "Preview" : "Picture"} ${j.width} x ${j.height} in ${j.seconds.toFixed(2)} s. ${who.join("; ")}`);
+  const note = flat ? ` No depth map: the photo is taken as flat at ${req.scene.distance_m} m.` : "";
+  status(`${j.preview ? "Preview" : "Picture"} ${j.width} x ${j.height} in ${j.seconds.toFixed(2)} s. ${who.join("; ")}.${note}`);
+}
+
+// After a refused render the picture on screen no longer matches the settings: it is dimmed
+// and its downloads withdrawn, so that nobody takes it for what the settings give.
+function staleResult() {
+  const img = $("#picture");
+  img.classList.add("stale");
+  delete img.dataset.result;
+  for (const id of ["#download-png", "#download-exr", "#download-settings"]) {
+    $(id).removeAttribute("href");
+    $(id).classList.add("disabled");
+  }
 }
 
 function fmt(v, digits = 2) {
@@ -360,7 +383,7 @@ async function start() {
     $("#photo-options").hidden = scene.value !== "photo";
     render(false);
   });
-  for (const id of ["#chart-kind", "#chart-distance", "#photo-distance", "#photo-fov"]) {
+  for (const id of ["#chart-kind", "#chart-distance", "#photo-distance", "#photo-fov", "#photo-depth-unit", "#photo-fill-holes"]) {
     $(id).addEventListener("change", () => render(false));
   }
   $("#photo-image").addEventListener("change", (e) => uploadPhoto(e.target, "image"));
