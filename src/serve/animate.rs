@@ -6,9 +6,7 @@ use clap::Parser;
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::jobs::{
-    cmd_failure, eye_words, parse, photo_file, words, ChartLine, CHART_ARCMIN_PER_PX,
-};
+use super::jobs::{chart_line, cmd_failure, eye_words, parse, photo_file, words, ChartLine};
 use super::request::{value_text, RenderRequest, SceneRequest, SideRequest};
 use super::state::{State, UploadKind};
 use crate::cmd;
@@ -89,21 +87,13 @@ fn scene_files(
             arcmin_per_px,
             lines,
         } => {
-            let mut line = words(&[
-                "vsi chart",
-                "--kind",
+            let line = chart_line(
                 chart,
-                "--distance-m",
-                &distance_m.to_string(),
-                "--arcmin-per-px",
-                &arcmin_per_px.unwrap_or(CHART_ARCMIN_PER_PX).to_string(),
-                "--quiet",
-                "-o",
+                *distance_m,
+                *arcmin_per_px,
+                lines,
                 &picture.display().to_string(),
-            ]);
-            if let Some(l) = lines {
-                line.extend(["--lines".into(), l.clone()]);
-            }
+            );
             cmd::chart::run(&parse::<ChartLine>(&line)?.args)?;
             Ok(files(made))
         }

@@ -376,6 +376,32 @@ fn render_side(
 /// the 6/6 line's 1-arcmin strokes span two pixels.
 pub const CHART_ARCMIN_PER_PX: f64 = 0.5;
 
+/// `vsi chart`'s command line for a chart scene, writing to `output`.
+pub(super) fn chart_line(
+    chart: &str,
+    distance_m: f64,
+    arcmin_per_px: Option<f64>,
+    lines: &Option<String>,
+    output: &str,
+) -> Vec<String> {
+    let mut line = words(&[
+        "vsi chart",
+        "--kind",
+        chart,
+        "--distance-m",
+        &distance_m.to_string(),
+        "--arcmin-per-px",
+        &arcmin_per_px.unwrap_or(CHART_ARCMIN_PER_PX).to_string(),
+        "--quiet",
+        "-o",
+        output,
+    ]);
+    if let Some(l) = lines {
+        line.extend(["--lines".into(), l.clone()]);
+    }
+    line
+}
+
 /// The full-size picture and depth of the request's scene.
 fn scene_inputs(
     req: &RenderRequest,
@@ -391,20 +417,7 @@ fn scene_inputs(
             arcmin_per_px,
             lines,
         } => {
-            let mut line = words(&[
-                "vsi chart",
-                "--kind",
-                chart,
-                "--distance-m",
-                &distance_m.to_string(),
-                "--arcmin-per-px",
-                &arcmin_per_px.unwrap_or(CHART_ARCMIN_PER_PX).to_string(),
-                "-o",
-                "chart.png",
-            ]);
-            if let Some(l) = lines {
-                line.extend(["--lines".into(), l.clone()]);
-            }
+            let line = chart_line(chart, *distance_m, *arcmin_per_px, lines, "chart.png");
             let c: ChartLine = parse(&line)?;
             let spec = cmd::chart::spec(&c.args)?;
             let drawn = chart::draw(&spec)?;

@@ -334,6 +334,44 @@ fn an_animation_from_the_page_is_the_clip_vsi_animate_makes() {
     server.alive();
 }
 
+#[test]
+fn settings_the_page_cannot_honour_are_refused_not_ignored() {
+    let server = Server::start(&[]);
+    for (path, body, says) in [
+        // A report shows both eyes at one pupil: a second pupil was once silently dropped.
+        (
+            "/api/report",
+            json!({"sides": [{"eye": "keratoconus", "pupil_mm": 3}, {"eye": "normal", "pupil_mm": 4}]}),
+            "one pupil",
+        ),
+        // The numbers beside the picture are checked as the render is.
+        (
+            "/api/eye",
+            json!({"eye": "keratoconus", "fixate_m": -2}),
+            "fixate",
+        ),
+        (
+            "/api/eye",
+            json!({"eye": "normal", "straylight": "banana"}),
+            "banana",
+        ),
+        // Wrong JSON types are bad input: 400, not 422.
+        (
+            "/api/render",
+            json!({"scene": {"kind": "chart"}, "sides": [{"eye": 5}]}),
+            "eye",
+        ),
+    ] {
+        let (s, v) = server.json("POST", path, &body);
+        assert_eq!(s, 400, "{path} {body}: {v}");
+        assert!(
+            v["error"].as_str().unwrap().contains(says),
+            "{path} {body}: {v}"
+        );
+    }
+    server.alive();
+}
+
 fn png_header(w: u32, h: u32) -> Vec<u8> {
     let mut ihdr = w.to_be_bytes().to_vec();
     ihdr.extend(h.to_be_bytes());

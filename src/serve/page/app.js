@@ -321,16 +321,21 @@ async function report() {
   const body = { sides: [sideRequest(sides[0])] };
   if ($("#compare").checked) body.sides.push(sideRequest(sides[1]));
   status("Writing the report (about 20 s per eye)...");
-  const r = await fetch("/api/report", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
-  if (!r.ok) { const j = await r.json().catch(() => ({ error: `HTTP ${r.status}` })); status(j.error, true); return; }
-  const url = URL.createObjectURL(await r.blob());
-  const a = document.createElement("a");
-  a.href = url;
-  a.download = "vsi-report.html";
-  document.body.appendChild(a);
-  a.click();
-  a.remove();
-  status("Report written.");
+  if (await postAndSave("/api/report", body, "vsi-report.html")) status("Report written.");
+}
+
+// POSTs `body` to `url` and hands the answer to the browser as a download named `name`;
+// false (with the error shown) when the server refuses.
+async function postAndSave(url, body, name) {
+  const r = await fetch(url, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+  if (!r.ok) { const j = await r.json().catch(() => ({ error: `HTTP ${r.status}` })); status(j.error, true); return false; }
+  const link = document.createElement("a");
+  link.href = URL.createObjectURL(await r.blob());
+  link.download = name;
+  document.body.appendChild(link);
+  link.click();
+  link.remove();
+  return true;
 }
 
 // The pupil an opening-pupil animation starts from (mm): a bright-light pupil.
@@ -354,16 +359,7 @@ async function animation() {
     body.sides.push(sideRequest(sides[1]));
   }
   status("Making the animation (a few seconds per second of clip)...");
-  const r = await fetch("/api/animate", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
-  if (!r.ok) { const j = await r.json().catch(() => ({ error: `HTTP ${r.status}` })); status(j.error, true); return; }
-  const url = URL.createObjectURL(await r.blob());
-  const link = document.createElement("a");
-  link.href = url;
-  link.download = "vsi-animation.mp4";
-  document.body.appendChild(link);
-  link.click();
-  link.remove();
-  status("Animation made.");
+  if (await postAndSave("/api/animate", body, "vsi-animation.mp4")) status("Animation made.");
 }
 
 let sides = [];
