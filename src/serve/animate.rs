@@ -6,9 +6,9 @@ use clap::Parser;
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::jobs::{chart_line, cmd_failure, eye_words, parse, photo_file, words, ChartLine};
+use super::jobs::{chart_line, cmd_failure, eye_words, parse, photo_words, words, ChartLine};
 use super::request::{value_text, RenderRequest, SceneRequest, SideRequest};
-use super::state::{State, UploadKind};
+use super::state::State;
 use crate::cmd;
 
 /// `vsi animate`'s arguments.
@@ -114,30 +114,8 @@ fn scene_files(
             done?;
             Ok(files(made))
         }
-        SceneRequest::Photo {
-            image,
-            depth,
-            distance_m,
-            fov_deg,
-            arcmin_per_px,
-            ..
-        } => {
-            let img = photo_file(state, "image", image, UploadKind::Image)?;
-            let mut w = words(&["--image", &img.path.display().to_string()]);
-            match (depth, distance_m) {
-                (Some(d), _) => {
-                    let d = photo_file(state, "depth", d, UploadKind::Depth)?;
-                    w.extend(["--depth".into(), d.path.display().to_string()]);
-                }
-                (_, Some(m)) => w.extend(["--distance-m".into(), m.to_string()]),
-                (None, None) => unreachable!("checked: a photo has a depth or a distance"),
-            }
-            for (flag, v) in [("--fov-deg", fov_deg), ("--arcmin-per-px", arcmin_per_px)] {
-                if let Some(v) = v {
-                    w.extend([flag.to_string(), v.to_string()]);
-                }
-            }
-            w.extend(scene.depth_flags());
+        SceneRequest::Photo { .. } => {
+            let (w, _) = photo_words(state, scene)?;
             Ok((w, Vec::new()))
         }
     }

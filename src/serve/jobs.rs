@@ -274,40 +274,8 @@ fn render_side(
             ]);
             (server, shown, format!("scene {name} {:?}", side.luminance))
         }
-        SceneRequest::Photo {
-            image,
-            depth,
-            distance_m,
-            fov_deg,
-            arcmin_per_px,
-            ..
-        } => {
-            let img = photo_file(state, "image", image, UploadKind::Image)?;
-            let mut server = words(&["--image", &img.path.display().to_string()]);
-            let mut shown_scene = words(&["--image", &img.name]);
-            match (depth, distance_m) {
-                (Some(d), _) => {
-                    let d = photo_file(state, "depth", d, UploadKind::Depth)?;
-                    server.extend(["--depth".into(), d.path.display().to_string()]);
-                    shown_scene.extend(["--depth".into(), d.name.clone()]);
-                }
-                (None, Some(m)) => {
-                    for v in [&mut server, &mut shown_scene] {
-                        v.extend(["--distance-m".into(), m.to_string()]);
-                    }
-                }
-                (None, None) => unreachable!("checked: a photo has a depth or a distance"),
-            }
-            for (flag, v) in [("--fov-deg", fov_deg), ("--arcmin-per-px", arcmin_per_px)] {
-                if let Some(v) = v {
-                    for w in [&mut server, &mut shown_scene] {
-                        w.extend([flag.to_string(), v.to_string()]);
-                    }
-                }
-            }
-            for w in [&mut server, &mut shown_scene] {
-                w.extend(req.scene.depth_flags());
-            }
+        SceneRequest::Photo { .. } => {
+            let (mut server, shown_scene) = photo_words(state, &req.scene)?;
             server.push("--quiet".into());
             let mut shown = words(&["vsi", "render"]);
             shown.extend(eye_shown.iter().cloned());
@@ -375,6 +343,53 @@ fn render_side(
 /// Angular size of a chart's pixels when the request gives none (arcmin): fine enough that
 /// the 6/6 line's 1-arcmin strokes span two pixels.
 pub const CHART_ARCMIN_PER_PX: f64 = 0.5;
+
+/// A photo scene's flags (`--image`, `--depth` or `--distance-m`, the angular and depth-reading
+/// flags) as the server's command line spells them and as the user's would (the uploads' own
+/// names); empty for other scenes.
+pub(super) fn photo_words(
+    state: &State,
+    scene: &SceneRequest,
+) -> Result<(Vec<String>, Vec<String>)> {
+    let SceneRequest::Photo {
+        image,
+        depth,
+        distance_m,
+        fov_deg,
+        arcmin_per_px,
+        ..
+    } = scene
+    else {
+        return Ok((Vec::new(), Vec::new()));
+    };
+    let img = photo_file(state, "image", image, UploadKind::Image)?;
+    let mut server = words(&["--image", &img.path.display().to_string()]);
+    let mut shown_scene = words(&["--image", &img.name]);
+    match (depth, distance_m) {
+        (Some(d), _) => {
+            let d = photo_file(state, "depth", d, UploadKind::Depth)?;
+            server.extend(["--depth".into(), d.path.display().to_string()]);
+            shown_scene.extend(["--depth".into(), d.name.clone()]);
+        }
+        (None, Some(m)) => {
+            for v in [&mut server, &mut shown_scene] {
+                v.extend(["--distance-m".into(), m.to_string()]);
+            }
+        }
+        (None, None) => unreachable!("checked: a photo has a depth or a distance"),
+    }
+    for (flag, v) in [("--fov-deg", fov_deg), ("--arcmin-per-px", arcmin_per_px)] {
+        if let Some(v) = v {
+            for w in [&mut server, &mut shown_scene] {
+                w.extend([flag.to_string(), v.to_string()]);
+            }
+        }
+    }
+    for w in [&mut server, &mut shown_scene] {
+        w.extend(scene.depth_flags());
+    }
+    Ok((server, shown_scene))
+}
 
 /// `vsi chart`'s command line for a chart scene, writing to `output`.
 pub(super) fn chart_line(
