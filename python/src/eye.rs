@@ -9,25 +9,24 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use optics::fit::{fit_slopes, FitOptions, Lenslet, SlopeModel};
-use optics::psf::chromatic::refraction_shift_d;
 use optics::psf::options::{DEFAULT_RAYS, MAX_RAYS, MAX_SIZE};
 use optics::psf::{compute_psf, compute_rgb, Grid, Method, PsfOptions};
 use optics::pupil::{rescale, Extrapolation};
-use optics::refraction::{PowerVector, RefractionMethod};
+use optics::refraction::{at_photopic_peak, PowerVector, RefractionMethod, PHOTOPIC_PEAK_NM};
 use optics::zernike::MAX_RADIAL_ORDER;
 use optics::{Eye, Wavefront};
 
 use crate::errors::{eye_file_error, value_error};
 
-/// Wavelength at which a refraction is also given (nm): the peak of photopic sensitivity,
-/// where a refraction in white light is judged (as `vsi eye info` gives it).
-const PHOTOPIC_PEAK_NM: f64 = 555.0;
 /// Radial order of a slope fit when none is asked for: 27 terms, what clinical
 /// aberrometers report.
 const DEFAULT_FIT_ORDER: u32 = 6;
 // Signatures spell their defaults as literals (Python shows them in help and inspect); these
 // keep the literals equal to the constants they stand for.
 const _: () = assert!(DEFAULT_FIT_ORDER == 6);
+// fit_slopes' wavelength is the one `vsi eye fit` records by default.
+const _: () = assert!(optics::presets::DEFAULT_WAVELENGTH_NM == 555.0);
+// The refraction's key `at_555nm` names the photopic peak.
 const _: () = assert!(PHOTOPIC_PEAK_NM == 555.0);
 const _: () = assert!(DEFAULT_RAYS == 2097152);
 
@@ -65,7 +64,7 @@ pub fn count(name: &str, value: i64, max: usize) -> PyResult<usize> {
 fn refraction_dict<'py>(py: Python<'py>, w: &Wavefront) -> PyResult<Bound<'py, PyDict>> {
     let pv = PowerVector::from_wavefront(w, RefractionMethod::Zernike);
     let rx = pv.to_sphero_cylinder();
-    let shift = refraction_shift_d(PHOTOPIC_PEAK_NM, w.wavelength_nm());
+    let at_peak = at_photopic_peak(pv, rx, w.wavelength_nm());
     let d = PyDict::new(py);
     d.set_item("wavelength_nm", w.wavelength_nm())?;
     d.set_item("pupil_mm", w.pupil_diameter_mm())?;
@@ -75,15 +74,13 @@ fn refraction_dict<'py>(py: Python<'py>, w: &Wavefront) -> PyResult<Bound<'py, P
     d.set_item("sphere_D", rx.sphere_d + 0.0)?;
     d.set_item("cylinder_D", rx.cylinder_d + 0.0)?;
     d.set_item("axis_deg", rx.axis_deg + 0.0)?;
-    // The chromatic eye's shift moves the sphere; cylinder and axis do not depend on the
-    // wavelength in that model.
     let at = PyDict::new(py);
     at.set_item("wavelength_nm", PHOTOPIC_PEAK_NM)?;
-    at.set_item("chromatic_shift_D", shift + 0.0)?;
-    at.set_item("M_D", pv.m_d + shift + 0.0)?;
-    at.set_item("sphere_D", rx.sphere_d + shift + 0.0)?;
-    at.set_item("cylinder_D", rx.cylinder_d + 0.0)?;
-    at.set_item("axis_deg", rx.axis_deg + 0.0)?;
+    at.set_item("chromatic_shift_D", at_peak.shift_d + 0.0)?;
+    at.set_item("M_D", at_peak.m_d + 0.0)?;
+    at.set_item("sphere_D", at_peak.rx.sphere_d + 0.0)?;
+    at.set_item("cylinder_D", at_peak.rx.cylinder_d + 0.0)?;
+    at.set_item("axis_deg", at_peak.rx.axis_deg + 0.0)?;
     d.set_item("at_555nm", at)?;
     Ok(d)
 }

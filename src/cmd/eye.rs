@@ -8,9 +8,10 @@ use clap::{Args, Subcommand};
 use optics::fit::{self, FitOptions, SlopeModel};
 use optics::limits::{show, Quantity, MAX_PRESCRIPTION_D};
 use optics::presets::{DEFAULT_WAVELENGTH_NM, PRESETS};
-use optics::psf::chromatic::refraction_shift_d;
 use optics::pupil::{self, Extrapolation, PupilError};
-use optics::refraction::{self, PowerVector, RefractionMethod, SpheroCylinder};
+use optics::refraction::{
+    self, at_photopic_peak, PowerVector, RefractionMethod, SpheroCylinder, PHOTOPIC_PEAK_NM,
+};
 use optics::zernike::{term_count, Mode, MAX_RADIAL_ORDER};
 use optics::{Eye, Side};
 use vsi_io::eye_file::{self, EyeFileError};
@@ -282,29 +283,11 @@ pub(super) fn at_pupil(mut eye: Eye, pupil_mm: Option<f64>, allow: bool) -> Resu
     Ok(eye)
 }
 
-/// Wavelength (nm) at which `vsi eye info` also gives the refraction: the peak of the
-/// photopic luminous efficiency V(lambda), where a refraction in white light is about judged.
-const PHOTOPIC_PEAK_NM: f64 = 555.0;
-
-/// The refraction at `PHOTOPIC_PEAK_NM`: the chromatic eye's shift changes the spherical
-/// equivalent and so the sphere; cylinder and axis do not depend on wavelength in that model.
-fn at_photopic_peak(
-    pv: PowerVector,
-    rx: SpheroCylinder,
-    measured_nm: f64,
-) -> (f64, f64, SpheroCylinder) {
-    let shift = refraction_shift_d(PHOTOPIC_PEAK_NM, measured_nm);
-    let shifted = SpheroCylinder {
-        sphere_d: rx.sphere_d + shift,
-        ..rx
-    };
-    (shift, pv.m_d + shift, shifted)
-}
-
 /// The Zernike refraction of `w` at 555 nm, as `vsi eye info --json` gives it.
 pub fn refraction_at_555(w: &optics::Wavefront) -> serde_json::Value {
     let pv = PowerVector::from_wavefront(w, RefractionMethod::Zernike);
-    let (shift_d, m_555, rx) = at_photopic_peak(pv, pv.to_sphero_cylinder(), w.wavelength_nm());
+    let at = at_photopic_peak(pv, pv.to_sphero_cylinder(), w.wavelength_nm());
+    let (shift_d, m_555, rx) = (at.shift_d, at.m_d, at.rx);
     serde_json::json!({
         "wavelength_nm": PHOTOPIC_PEAK_NM,
         "chromatic_shift_D": shift_d + 0.0,
@@ -325,7 +308,8 @@ fn info(a: InfoArgs) -> Result<()> {
     };
     let pv = PowerVector::from_wavefront(w, method);
     let rx = pv.to_sphero_cylinder();
-    let (shift_d, m_555, rx_555) = at_photopic_peak(pv, rx, w.wavelength_nm());
+    let at = at_photopic_peak(pv, rx, w.wavelength_nm());
+    let (shift_d, m_555, rx_555) = (at.shift_d, at.m_d, at.rx);
     if a.json {
         let mut obj = serde_json::json!({
             "name": eye.name,

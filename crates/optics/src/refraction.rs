@@ -162,6 +162,40 @@ impl SpheroCylinder {
     }
 }
 
+/// Wavelength at which a refraction is also given (nm): the peak of the photopic luminous
+/// efficiency V(lambda), where a refraction in white light is about judged.
+pub const PHOTOPIC_PEAK_NM: f64 = 555.0;
+
+/// A refraction measured at one wavelength as it is at another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShiftedRefraction {
+    /// The chromatic eye's refraction change between the two wavelengths (diopters).
+    pub shift_d: f64,
+    /// The spherical equivalent at the new wavelength (diopters).
+    pub m_d: f64,
+    /// The sphero-cylinder at the new wavelength.
+    pub rx: SpheroCylinder,
+}
+
+/// The refraction `pv` (as `rx`) measured at `measured_nm`, at [`PHOTOPIC_PEAK_NM`]: the
+/// chromatic eye's shift changes the spherical equivalent and so the sphere; cylinder and
+/// axis do not depend on wavelength in that model.
+pub fn at_photopic_peak(
+    pv: PowerVector,
+    rx: SpheroCylinder,
+    measured_nm: f64,
+) -> ShiftedRefraction {
+    let shift_d = crate::psf::chromatic::refraction_shift_d(PHOTOPIC_PEAK_NM, measured_nm);
+    ShiftedRefraction {
+        shift_d,
+        m_d: pv.m_d + shift_d,
+        rx: SpheroCylinder {
+            sphere_d: rx.sphere_d + shift_d,
+            ..rx
+        },
+    }
+}
+
 /// The wavefront (ANSI j = 0..=5, um) of an eye that this prescription corrects, over a
 /// pupil of `pupil_diameter_mm`: `c(2,0) = -r^2 (S + C/2) / (4 sqrt 3)`,
 /// `c(2,2) = r^2 C cos 2A / (4 sqrt 6)`, `c(2,-2) = r^2 C sin 2A / (4 sqrt 6)`.
