@@ -10,7 +10,6 @@ use optics::correction::{Correction, Lens, SPECTACLE_VERTEX_MM};
 use optics::psf::options::MAX_RAYS;
 use optics::refraction::SpheroCylinder;
 use optics::straylight::{Straylight, DEFAULT_PIGMENTATION};
-use render::simulator::options::MONO_WAVELENGTH_NM;
 use render::simulator::Silent;
 use render::{Accommodation, LinearImage, SimulateOptions, Simulator, Spectrum, StraylightChoice};
 
@@ -135,23 +134,13 @@ impl PySimulator {
         edge_matting: bool,
         keep_tilt: bool,
     ) -> PyResult<PySimulator> {
-        let accommodation =
-            match (accommodation_D, fixate_m, age) {
-                (Some(_), Some(_), _) => return Err(value_error(
-                    "give accommodation_D or fixate_m, not both: fixating sets the accommodation",
-                )),
-                (Some(a), None, _) => Accommodation::Diopters(a),
-                (None, None, None) => Accommodation::Relaxed,
-                (None, x, age) => Accommodation::Fixate {
-                    distance_m: x.unwrap_or(f64::INFINITY),
-                    age_years: age,
-                },
-            };
-        let spectrum = match (mono, wavelength_nm) {
-            (_, Some(l)) => Spectrum::Mono(l),
-            (true, None) => Spectrum::Mono(MONO_WAVELENGTH_NM),
-            (false, None) => Spectrum::Rgb,
-        };
+        if accommodation_D.is_some() && fixate_m.is_some() {
+            return Err(value_error(
+                "give accommodation_D or fixate_m, not both: fixating sets the accommodation",
+            ));
+        }
+        let accommodation = Accommodation::from_settings(accommodation_D, fixate_m, age);
+        let spectrum = Spectrum::from_settings(mono, wavelength_nm);
         let options = SimulateOptions {
             pupil_mm,
             accommodation,

@@ -6,7 +6,7 @@ use anyhow::{anyhow, bail, Result};
 use clap::{Args, ValueEnum};
 use optics::psf::options::{DEFAULT_RAYS, MAX_RAYS};
 use optics::psf::Method;
-use render::simulator::options::{DEFAULT_AGE_YEARS, MONO_WAVELENGTH_NM};
+use render::simulator::options::DEFAULT_AGE_YEARS;
 use render::{Accommodation, SimulateError, SimulateOptions, Spectrum};
 
 /// The PSF method.
@@ -217,11 +217,7 @@ impl SimArgs {
         let accommodation = per_side("--accommodation-D", &self.accommodation_d, sides)?;
         let fixate = per_side("--fixate-m", &self.fixate_m, sides)?;
         let age = per_side("--age", &self.age, sides)?;
-        let spectrum = match (self.mono, self.wavelength_nm) {
-            (_, Some(l)) => Spectrum::Mono(l),
-            (true, None) => Spectrum::Mono(MONO_WAVELENGTH_NM),
-            (false, None) => Spectrum::Rgb,
-        };
+        let spectrum = Spectrum::from_settings(self.mono, self.wavelength_nm);
         let method = self.method.map_or(default_method, Into::into);
         let rays = super::count("--rays", self.rays, MAX_RAYS)?;
         let correction = self.correct.corrections(sides)?;
@@ -232,14 +228,7 @@ impl SimArgs {
         Ok((0..sides)
             .map(|i| SimulateOptions {
                 pupil_mm: pupil[i],
-                accommodation: match (accommodation[i], fixate[i], age[i]) {
-                    (Some(a), _, _) => Accommodation::Diopters(a),
-                    (None, None, None) => Accommodation::Relaxed,
-                    (None, x, age) => Accommodation::Fixate {
-                        distance_m: x.unwrap_or(f64::INFINITY),
-                        age_years: age,
-                    },
-                },
+                accommodation: Accommodation::from_settings(accommodation[i], fixate[i], age[i]),
                 spectrum,
                 method,
                 rays,

@@ -63,6 +63,38 @@ pub enum Spectrum {
     Mono(f64),
 }
 
+impl Accommodation {
+    /// The accommodation a front end's settings ask for: an accommodation in diopters wins;
+    /// without it a fixation distance or an age fixates (infinity when only the age is
+    /// given: a hyperope accommodates what that age allows); with none of them, relaxed.
+    pub fn from_settings(
+        accommodation_d: Option<f64>,
+        fixate_m: Option<f64>,
+        age_years: Option<f64>,
+    ) -> Accommodation {
+        match (accommodation_d, fixate_m, age_years) {
+            (Some(a), _, _) => Accommodation::Diopters(a),
+            (None, None, None) => Accommodation::Relaxed,
+            (None, x, age_years) => Accommodation::Fixate {
+                distance_m: x.unwrap_or(f64::INFINITY),
+                age_years,
+            },
+        }
+    }
+}
+
+impl Spectrum {
+    /// The spectrum a front end's settings ask for: one channel at `wavelength_nm` when
+    /// given, at [`MONO_WAVELENGTH_NM`] when `mono`, colour otherwise.
+    pub fn from_settings(mono: bool, wavelength_nm: Option<f64>) -> Spectrum {
+        match (mono, wavelength_nm) {
+            (_, Some(l)) => Spectrum::Mono(l),
+            (true, None) => Spectrum::Mono(MONO_WAVELENGTH_NM),
+            (false, None) => Spectrum::Rgb,
+        }
+    }
+}
+
 /// What a simulation is asked for. `Default` gives the documented defaults (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulateOptions {
