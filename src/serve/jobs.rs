@@ -477,8 +477,13 @@ pub fn eye_numbers(state: &State, side: &SideRequest) -> Result<Value> {
     render_line.extend(side.flags()?);
     render_line.extend(words(&["-o", "unused.png"]));
     let r = parse::<RenderLine>(&render_line)?.args;
+    // Through the server's cache: the render of the same side finds this simulator (its
+    // correction refracted once), and the numbers of a side rendered before cost nothing.
     for opts in r.sim.options(1, optics::psf::Method::Auto)? {
-        render::Simulator::new(&eye, &opts).map_err(cmd::sim_args::flag_error)?;
+        state
+            .simulators
+            .get(&eye, &opts)
+            .map_err(cmd::sim_args::flag_error)?;
     }
     let at_pupil = optics::psf::PsfOptions {
         pupil_mm: a.pupil_mm,
