@@ -82,6 +82,9 @@ struct Ray {
     by: f32,
 }
 
+/// Rays per chunk of the centre-intensity sum (fixed, so its bits do not depend on threads).
+const STREHL_CHUNK: usize = 1 << 16;
+
 /// Shift that makes every window position positive before truncation (pixels).
 const FLOOR_SHIFT: f32 = 1024.0;
 
@@ -224,20 +227,36 @@ impl RaySet {
 
     /// Centre-intensity Strehl `|mean a e^(i phi)|^2 / (mean a)^2` at vergence `v_d`
     /// (diopters) and `lambda_nm`, by quadrature over the equal-area ray samples.
+    ///
+    /// Summed in fixed chunks of [`STREHL_CHUNK`] rays, in parallel, and the chunk sums added
+    /// in order: a `sincos` per ray is the dearest step of a geometric PSF, and the fixed
+    /// chunks keep the bits independent of the number of threads.
     pub fn strehl_center(&self, lambda_nm: f64, v_d: f64) -> f64 {
         let k = 2.0 * std::f64::consts::PI / (lambda_nm * 1e-3);
-        let (mut re, mut im, mut sum_a) = (0.0, 0.0, 0.0);
-        for (i, (r, &w)) in self.rays.iter().zip(&self.w_um).enumerate() {
-            let a = match &self.weights {
-                Some(q) => (q[i] as f64 / WEIGHT_UNITS).sqrt(),
-                None => 1.0,
-            };
-            let r2 = (r.bx as f64).powi(2) + (r.by as f64).powi(2);
-            let phase = k * (w as f64 - 0.5 * v_d * r2);
-            re += a * phase.cos();
-            im += a * phase.sin();
-            sum_a += a;
-        }
+        let parts: Vec<(f64, f64, f64)> = self
+            .rays
+            .par_chunks(STREHL_CHUNK)
+            .zip(self.w_um.par_chunks(STREHL_CHUNK))
+            .enumerate()
+            .map(|(c, (rays, w_um))| {
+                let (mut re, mut im, mut sum_a) = (0.0, 0.0, 0.0);
+                for (i, (r, &w)) in rays.iter().zip(w_um).enumerate() {
+                    let a = match &self.weights {
+                        Some(q) => (q[c * STREHL_CHUNK + i] as f64 / WEIGHT_UNITS).sqrt(),
+                        None => 1.0,
+                    };
+                    let r2 = (r.bx as f64).powi(2) + (r.by as f64).powi(2);
+                    let (sin, cos) = (k * (w as f64 - 0.5 * v_d * r2)).sin_cos();
+                    re += a * cos;
+                    im += a * sin;
+                    sum_a += a;
+                }
+                (re, im, sum_a)
+            })
+            .collect();
+        let (re, im, sum_a) = parts
+            .iter()
+            .fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
         (re * re + im * im) / (sum_a * sum_a)
     }
 

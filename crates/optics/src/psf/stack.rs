@@ -185,12 +185,78 @@ impl PsfEngine {
         rgb: bool,
         previous: Option<&PsfEngine>,
     ) -> Result<PsfEngine, ComputeError> {
+        let wavelengths = Self::wavelengths(opts, rgb);
+        Self::build(eye, opts, grid, depths_d, &wavelengths, previous)
+    }
+
+    /// The method [`PsfEngine::sharing_rays`] would choose for these arguments, found without
+    /// sampling a pupil or tracing a ray: a caller can skip a window whose engine would be
+    /// geometric when it only wants a wave PSF.
+    pub fn method_for(
+        eye: &Eye,
+        opts: &PsfOptions,
+        grid: Grid,
+        depths_d: &[f64],
+        rgb: bool,
+    ) -> Result<MethodUsed, ComputeError> {
+        let wavelengths = Self::wavelengths(opts, rgb);
+        Ok(Self::plan(eye, opts, grid, depths_d, &wavelengths)?.1)
+    }
+
+    fn wavelengths(opts: &PsfOptions, rgb: bool) -> Vec<Option<f64>> {
         if rgb {
-            let w = RGB_WAVELENGTHS_NM.map(Some);
-            Self::build(eye, opts, grid, depths_d, &w, previous)
+            RGB_WAVELENGTHS_NM.map(Some).to_vec()
         } else {
-            Self::build(eye, opts, grid, depths_d, &[opts.wavelength_nm], previous)
+            vec![opts.wavelength_nm]
         }
+    }
+
+    /// Each channel's resolved options with the vergences of the depths, and the method.
+    #[allow(clippy::type_complexity)]
+    fn plan(
+        eye: &Eye,
+        opts: &PsfOptions,
+        grid: Grid,
+        depths_d: &[f64],
+        wavelengths: &[Option<f64>],
+    ) -> Result<(Vec<(Resolved, Vec<f64>)>, MethodUsed), ComputeError> {
+        let own = [opts.object_diopters];
+        let depths = if depths_d.is_empty() {
+            &own[..]
+        } else {
+            depths_d
+        };
+        for &d in depths {
+            check_range("object_D", d, -MAX_VERGENCE_D, MAX_VERGENCE_D, false)?;
+        }
+        let resolved: Vec<(Resolved, Vec<f64>)> = wavelengths
+            .iter()
+            .map(|&l| {
+                let r = PsfOptions {
+                    wavelength_nm: l,
+                    ..opts.clone()
+                }
+                .resolve(eye)?;
+                let v = depths.iter().map(|&d| r.vergence(d)).collect();
+                Ok((r, v))
+            })
+            .collect::<Result<_, ComputeError>>()?;
+        let pupil_mm = resolved[0].0.wavefront.pupil_diameter_mm();
+        let method = match opts.method {
+            Method::Wave => MethodUsed::Wave,
+            Method::Geometric => MethodUsed::Geometric,
+            Method::Auto => auto_rule(
+                resolved
+                    .iter()
+                    .map(|(r, v)| {
+                        let slope = max_slope_mrad(&r.wavefront, v);
+                        Layout::new(&grid, pupil_mm, r.wavelength_nm, slope).n
+                    })
+                    .max()
+                    .unwrap_or(0),
+            ),
+        };
+        Ok((resolved, method))
     }
 
     fn build(
@@ -201,41 +267,11 @@ impl PsfEngine {
         wavelengths: &[Option<f64>],
         previous: Option<&PsfEngine>,
     ) -> Result<PsfEngine, ComputeError> {
-        let own = [opts.object_diopters];
-        let depths = if depths_d.is_empty() {
-            &own[..]
-        } else {
-            depths_d
-        };
-        for &d in depths {
-            check_range("object_D", d, -MAX_VERGENCE_D, MAX_VERGENCE_D, false)?;
-        }
-        let resolved: Vec<Resolved> = wavelengths
-            .iter()
-            .map(|&l| {
-                PsfOptions {
-                    wavelength_nm: l,
-                    ..opts.clone()
-                }
-                .resolve(eye)
-            })
-            .collect::<Result<_, _>>()?;
-        let pupil_mm = resolved[0].wavefront.pupil_diameter_mm();
-        let needed = |r: &Resolved| {
-            let v: Vec<f64> = depths.iter().map(|&d| r.vergence(d)).collect();
-            let slope = max_slope_mrad(&r.wavefront, &v);
-            (Layout::new(&grid, pupil_mm, r.wavelength_nm, slope).n, v)
-        };
-        let method = match opts.method {
-            Method::Wave => MethodUsed::Wave,
-            Method::Geometric => MethodUsed::Geometric,
-            Method::Auto => auto_rule(resolved.iter().map(|r| needed(r).0).max().unwrap_or(0)),
-        };
+        let (resolved, method) = Self::plan(eye, opts, grid, depths_d, wavelengths)?;
         let mut channels = Vec::with_capacity(resolved.len());
-        for r in resolved {
+        for (r, v) in resolved {
             let wave = match method {
                 MethodUsed::Wave => {
-                    let (_, v) = needed(&r);
                     let (w, l, rho) = (&r.wavefront, r.wavelength_nm, r.stiles_crawford);
                     Some(match opts.wave_engine {
                         WaveEngine::Nyquist => {
@@ -299,6 +335,25 @@ impl PsfEngine {
         object_d: f64,
         strehl: bool,
     ) -> Result<ComputedPsf, ComputeError> {
+        self.compute_with(c, object_d, strehl, true)
+    }
+
+    /// The PSF of channel `c` for an object at `object_d` (diopters) and nothing else: what a
+    /// renderer needs. A geometric PSF then skips its centre-intensity Strehl, a `sincos` per
+    /// ray that costs more than the splat itself.
+    pub fn psf(&self, c: usize, object_d: f64) -> Result<Psf, ComputeError> {
+        Ok(self.compute_with(c, object_d, false, false)?.psf)
+    }
+
+    /// [`PsfEngine::compute`]; without `center`, a geometric PSF's `strehl_center` is NaN
+    /// (only [`PsfEngine::psf`] asks for that, and it returns the PSF alone).
+    fn compute_with(
+        &self,
+        c: usize,
+        object_d: f64,
+        strehl: bool,
+        center: bool,
+    ) -> Result<ComputedPsf, ComputeError> {
         check_range("object_D", object_d, -MAX_VERGENCE_D, MAX_VERGENCE_D, false)?;
         let ch = &self.channels[c];
         let r = &ch.resolved;
@@ -330,7 +385,11 @@ impl PsfEngine {
                     let dl_per_sr = set.aperture_factor_mm2() / (lambda_mm * lambda_mm);
                     (peak / (s_rad * s_rad) / dl_per_sr).min(1.0)
                 });
-                let sc = set.strehl_center(lambda, v);
+                let sc = if center {
+                    set.strehl_center(lambda, v)
+                } else {
+                    f64::NAN
+                };
                 (psf, s, sc, None, None, Some(set.len()))
             }
             (None, None) => unreachable!("an engine has a Fourier channel or rays"),

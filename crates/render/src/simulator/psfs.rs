@@ -22,8 +22,8 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use optics::psf::options::{Grid, MethodUsed, MAX_SIZE, MRAD_PER_ARCMIN};
-use optics::psf::stack::{ComputedPsf, PsfEngine};
-use optics::Eye;
+use optics::psf::stack::PsfEngine;
+use optics::{Eye, Psf};
 use rayon::prelude::*;
 
 use super::options::Resolution;
@@ -163,9 +163,30 @@ impl PsfCache {
             }
             todo.sort_by_key(|&i| sizes[i]);
             let size = sizes[todo[0]];
-            let group: Vec<usize> = todo.into_iter().filter(|&i| sizes[i] == size).collect();
-            let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
+            let mut group: Vec<usize> = todo.into_iter().filter(|&i| sizes[i] == size).collect();
             let grid = Grid::new(size, arcmin)?;
+            // A plane doubled for its halo keeps its wave window when the doubled one would
+            // be geometric; finding that out first spares tracing and splatting rays whose
+            // PSF would be thrown away (two thirds of the normal eye's PSF time in colour).
+            if group.iter().any(|&i| halo_fallback[i].is_some()) {
+                let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
+                let method =
+                    PsfEngine::method_for(eye, &res.psf_options, grid, &depths, rgb)?;
+                if method == MethodUsed::Geometric {
+                    group.retain(|&i| match halo_fallback[i].take() {
+                        Some(kept) => {
+                            result[i] = Some(kept);
+                            false
+                        }
+                        None => true,
+                    });
+                    if group.is_empty() {
+                        progress(result.iter().filter(|r| r.is_some()).count());
+                        continue;
+                    }
+                }
+            }
+            let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
             let engine = PsfEngine::sharing_rays(
                 eye,
                 &res.psf_options,
@@ -175,11 +196,11 @@ impl PsfCache {
                 self.traced.as_ref(),
             )?;
             let used = engine.method();
-            let psfs: Vec<Vec<ComputedPsf>> = group
+            let psfs: Vec<Vec<Psf>> = group
                 .par_iter()
                 .map(|&i| {
                     (0..channels)
-                        .map(|c| engine.compute(c, planes_d[i], false))
+                        .map(|c| engine.psf(c, planes_d[i]))
                         .collect::<Result<Vec<_>, _>>()
                 })
                 .collect::<Result<_, _>>()
@@ -208,7 +229,7 @@ impl PsfCache {
             for (&i, psfs) in group.iter().zip(psfs) {
                 let lost = psfs
                     .iter()
-                    .map(|p| p.psf.energy_outside_window())
+                    .map(|p| p.energy_outside_window())
                     .fold(0.0, f64::max);
                 // A halo brighter than HALO_FLOOR of the peak must not be cut at the border
                 // (a lamp at night shows it); a ray histogram's border is only its noise.
@@ -225,10 +246,10 @@ impl PsfCache {
                 let halo_cut = used == MethodUsed::Wave
                     && halo_fallback[i].is_none()
                     && !halo_grown[i]
-                    && psfs.iter().any(|p| border_ratio(&p.psf) > HALO_FLOOR);
+                    && psfs.iter().any(|p| border_ratio(p) > HALO_FLOOR);
                 let energy_cut = lost > PSF_WINDOW_LOSS + tail;
                 let grow = (energy_cut || halo_cut) && size < MAX_SIZE;
-                let mut it = psfs.into_iter().map(|p| p.psf);
+                let mut it = psfs.into_iter();
                 let psf = if rgb {
                     PlanePsf::Rgb(Box::new(std::array::from_fn(|_| {
                         it.next().expect("three channels")
