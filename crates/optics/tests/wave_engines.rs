@@ -63,3 +63,50 @@ fn nyquist_psfs_equal_the_fine_grid_psfs_on_every_preset() {
     }
     println!("worst: {worst:.2e} of the peak");
 }
+
+/// Regression (halo doubling traced rays it threw away): the simulator asks
+/// `PsfEngine::method_for` whether a doubled window would turn geometric before building it,
+/// so that answer must be the method the engine then uses, wave and geometric alike.
+#[test]
+fn method_for_names_the_method_the_engine_uses() {
+    let mut seen = Vec::new();
+    for name in ["ideal", "normal", "keratoconus"] {
+        let eye = optics::presets::preset(name).unwrap().eye();
+        for size in [31, 61, 201, 401] {
+            let grid = Grid::new(size, ARCMIN_PER_PX).unwrap();
+            for rgb in [false, true] {
+                let opts = PsfOptions::default();
+                let planned = PsfEngine::method_for(&eye, &opts, grid, &PLANES_D, rgb).unwrap();
+                let built = PsfEngine::sharing_rays(&eye, &opts, grid, &PLANES_D, rgb, None)
+                    .unwrap()
+                    .method();
+                assert_eq!(planned, built, "{name}, {size} px, rgb {rgb}");
+                if !seen.contains(&built) {
+                    seen.push(built);
+                }
+            }
+        }
+    }
+    assert_eq!(seen.len(), 2, "both methods exercised: {seen:?}");
+}
+
+/// `PsfEngine::psf` (what the renderer calls) is `compute`'s PSF, bit for bit, by either
+/// method.
+#[test]
+fn the_psf_alone_is_the_computed_psf() {
+    let eye = optics::presets::preset("keratoconus").unwrap().eye();
+    let grid = Grid::new(SIZE, ARCMIN_PER_PX).unwrap();
+    for method in [Method::Wave, Method::Geometric] {
+        let opts = PsfOptions {
+            method,
+            rays: 1 << 16,
+            ..PsfOptions::default()
+        };
+        let e = PsfEngine::rgb(&eye, &opts, grid, &PLANES_D).unwrap();
+        for c in 0..3 {
+            let full = e.compute(c, 1.0, false).unwrap();
+            assert!(full.strehl_center.is_finite());
+            assert_eq!(e.psf(c, 1.0).unwrap(), full.psf, "{method:?} channel {c}");
+        }
+    }
+}

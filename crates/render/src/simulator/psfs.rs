@@ -170,8 +170,7 @@ impl PsfCache {
             // PSF would be thrown away (two thirds of the normal eye's PSF time in colour).
             if group.iter().any(|&i| halo_fallback[i].is_some()) {
                 let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
-                let method =
-                    PsfEngine::method_for(eye, &res.psf_options, grid, &depths, rgb)?;
+                let method = PsfEngine::method_for(eye, &res.psf_options, grid, &depths, rgb)?;
                 if method == MethodUsed::Geometric {
                     group.retain(|&i| match halo_fallback[i].take() {
                         Some(kept) => {
