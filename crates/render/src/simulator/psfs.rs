@@ -12,7 +12,8 @@
 //! [`HALO_FLOOR`] of its peak anywhere on its border is doubled once more, so that the rings
 //! and halo a lamp shows at night are not cut off (once: Airy rings fall as `theta^-3`, and a
 //! defocused disc's edge ringing, which falls slower, would otherwise grow windows past what
-//! the wave method affords).
+//! the wave method affords). A doubling that would turn the plane geometric keeps the wave
+//! window; whether it would is asked of [`PsfEngine::method_for`] before anything is computed.
 //!
 //! The cache is keyed by the plane's dioptric distance and the picture's arcmin per pixel;
 //! everything else that shapes a PSF (eye, pupil, wavelengths, accommodation, method, rays) is
