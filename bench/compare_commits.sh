@@ -14,9 +14,11 @@
 # sidecar's seconds_psf and seconds_render and the PSFs computed, and whether the two PNGs
 # have the same pixels.
 set -euo pipefail
+# A failing render inside $(...) must stop the script, not print a broken row.
+shopt -s inherit_errexit
 
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-TARGET=${CARGO_TARGET_DIR:-$ROOT/target}
+TARGET=$(realpath -m "${CARGO_TARGET_DIR:-$ROOT/target}")
 BASE_DIR=$TARGET/compare-base
 OUT=$TARGET/compare
 RUNS=1
@@ -26,9 +28,14 @@ PHOTO=0
 
 usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 1 ] || usage
-BASE=$1; shift
+# A commit id, not a relative name: HEAD~1 would move each time the worktree is reused.
+BASE=$(git -C "$ROOT" rev-parse --verify --quiet "$1^{commit}") \
+    || { echo "not a commit: $1" >&2; exit 2; }
+BASE_LABEL=$(git -C "$ROOT" rev-parse --short "$BASE")
+shift
 while [ $# -gt 0 ]; do
     case $1 in
+        --runs|--eyes|--modes) [ $# -ge 2 ] || usage ;;&
         --runs) RUNS=$2; shift 2 ;;
         --eyes) EYES=$2; shift 2 ;;
         --modes) MODES=$2; shift 2 ;;
@@ -39,6 +46,8 @@ done
 [ -x /usr/bin/time ] || { echo "needs GNU time at /usr/bin/time" >&2; exit 2; }
 
 echo "== building $BASE in $BASE_DIR/src and the working tree (release)"
+# A worktree whose folder was deleted (cargo clean) is still registered until pruned.
+git -C "$ROOT" worktree prune
 if [ ! -d "$BASE_DIR/src" ]; then
     git -C "$ROOT" worktree add --detach "$BASE_DIR/src" "$BASE" >/dev/null
 else
@@ -70,9 +79,13 @@ render() {
     local tag=$1 bin=$2 dir=$3 img=$4 eye=$5 mode=$6 arcmin=$7
     local out=$dir/$tag-$eye${mode// /}
     # shellcheck disable=SC2086
-    /usr/bin/time -f "%e %M" -o "$out.time" "$bin" render "$eye" $mode --image "$dir/$img" \
-        --depth "$dir/ground-depth.npy" --depth-unit diopters --arcmin-per-px "$arcmin" \
-        -o "$out.png" >/dev/null 2>&1
+    if ! /usr/bin/time -f "%e %M" -o "$out.time" "$bin" render "$eye" $mode \
+        --image "$dir/$img" --depth "$dir/ground-depth.npy" --depth-unit diopters \
+        --arcmin-per-px "$arcmin" -o "$out.png" >/dev/null 2>"$out.err"; then
+        echo "$bin render $eye $mode failed:" >&2
+        cat "$out.err" >&2
+        return 1
+    fi
     echo "$out"
 }
 row() {
@@ -108,7 +121,7 @@ for run in $(seq 1 "$RUNS"); do
             esac
             label="1920 x 1080, $eye, $mode"
             a=$(render base "$OLD" "$OUT/hd" ground.npy "$eye" "$flags" 1.25)
-            row "$a" "$BASE" "$label" ""
+            row "$a" "$BASE_LABEL" "$label" ""
             b=$(render new "$NEW" "$OUT/hd" ground.npy "$eye" "$flags" 1.25)
             row "$b" "working tree" "$label" "$a"
         done
@@ -116,7 +129,7 @@ for run in $(seq 1 "$RUNS"); do
     if [ "$PHOTO" = 1 ]; then
         label="4000 x 3000 JPEG, keratoconus, colour"
         a=$(render base "$OLD" "$OUT/photo" photo.jpg keratoconus "" 0.6)
-        row "$a" "$BASE" "$label" ""
+        row "$a" "$BASE_LABEL" "$label" ""
         b=$(render new "$NEW" "$OUT/photo" photo.jpg keratoconus "" 0.6)
         row "$b" "working tree" "$label" "$a"
     fi

@@ -8,6 +8,10 @@
 //!   colour and at one wavelength.
 //! - Again: a second picture of the same size through the same simulator, whose PSF cache
 //!   leaves only the layers; the baseline is the first render.
+//! - Last, the process's peak memory (its high-water mark over all of the above).
+//!
+//! `vsi render` end to end against an earlier commit, with file I/O and each run's own peak
+//! memory, is `bench/compare_commits.sh`; the numpy baseline is `bench/run_numpy_baseline.sh`.
 //!
 //! Wall times on a shared machine drift with its load: compare the ratios, which come from
 //! runs made back to back.
@@ -129,4 +133,6 @@ fn main() {
             );
         }
     }
+    // The high-water mark of every render above together (the largest of them sets it).
+    println!("peak memory of the process: {:.0} MB", scene::peak_rss_mb());
 }

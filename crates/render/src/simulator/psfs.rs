@@ -169,24 +169,25 @@ impl PsfCache {
             // A plane doubled for its halo keeps its wave window when the doubled one would
             // be geometric; finding that out first spares tracing and splatting rays whose
             // PSF would be thrown away (two thirds of the normal eye's PSF time in colour).
-            if group.iter().any(|&i| halo_fallback[i].is_some()) {
-                let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
-                let method = PsfEngine::method_for(eye, &res.psf_options, grid, &depths, rgb)?;
-                if method == MethodUsed::Geometric {
-                    group.retain(|&i| match halo_fallback[i].take() {
-                        Some(kept) => {
-                            result[i] = Some(kept);
-                            false
-                        }
-                        None => true,
-                    });
-                    if group.is_empty() {
-                        progress(result.iter().filter(|r| r.is_some()).count());
-                        continue;
+            // The engine is still built for the whole group's depths, so that the planes
+            // left get the method and sampling they always had.
+            let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
+            if group.iter().any(|&i| halo_fallback[i].is_some())
+                && PsfEngine::method_for(eye, &res.psf_options, grid, &depths, rgb)?
+                    == MethodUsed::Geometric
+            {
+                group.retain(|&i| match halo_fallback[i].take() {
+                    Some(kept) => {
+                        result[i] = Some(kept);
+                        false
                     }
+                    None => true,
+                });
+                if group.is_empty() {
+                    progress(result.iter().filter(|r| r.is_some()).count());
+                    continue;
                 }
             }
-            let depths: Vec<f64> = group.iter().map(|&i| planes_d[i]).collect();
             let engine = PsfEngine::sharing_rays(
                 eye,
                 &res.psf_options,
@@ -237,12 +238,10 @@ impl PsfCache {
                 // more would only chase a defocused disc's slow edge ringing. A doubling that
                 // would turn the plane geometric (no diffraction at all) keeps the smaller
                 // wave window instead.
-                if used == MethodUsed::Geometric {
-                    if let Some(kept) = halo_fallback[i].take() {
-                        result[i] = Some(kept);
-                        continue;
-                    }
-                }
+                debug_assert!(
+                    used == MethodUsed::Wave || halo_fallback[i].is_none(),
+                    "a plane with a wave fallback is never computed geometric"
+                );
                 let halo_cut = used == MethodUsed::Wave
                     && halo_fallback[i].is_none()
                     && !halo_grown[i]
