@@ -68,15 +68,21 @@ pub fn rescale(data: &[f64], size: usize, scale: f64) -> (usize, Vec<f64>) {
 pub fn trim(radius: usize, data: &[f64]) -> (usize, Vec<f64>) {
     let s = 2 * radius + 1;
     let total: f64 = data.iter().sum();
+    // The light of each square ring (Chebyshev distance from the centre), in one pass: each
+    // ring's samples are still added in row-major order, so the sums are those of a pass per
+    // ring, at the cost of one pass in all instead of one per ring (which made trimming the
+    // 365 px kernels of a 4000 x 3000 keratoconic render 4 % of its time).
+    let mut rings = vec![0.0; radius + 1];
+    for (r, row) in data.chunks(s).enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            rings[r.abs_diff(radius).max(c.abs_diff(radius))] += v;
+        }
+    }
     // Light outside the window of radius q, from the outside in.
     let mut keep = radius;
     let mut outside = 0.0;
     for q in (0..radius).rev() {
-        let ring: f64 = (0..s)
-            .flat_map(|r| (0..s).map(move |c| (r, c)))
-            .filter(|&(r, c)| r.abs_diff(radius).max(c.abs_diff(radius)) == q + 1)
-            .map(|(r, c)| data[r * s + c])
-            .sum();
+        let ring = rings[q + 1];
         if outside + ring > TRIM_ENERGY * total {
             break;
         }
@@ -261,6 +267,51 @@ mod tests {
         assert!((out[4] - 0.25).abs() < 1e-12);
         assert!((out[1] - 0.125).abs() < 1e-12);
         assert!((out[0] - 0.0625).abs() < 1e-12);
+    }
+
+    /// Regression (trimming cost one pass over the kernel per ring): the one-pass ring sums
+    /// give the window and the values of the obvious ring-by-ring search, bit for bit.
+    #[test]
+    fn one_pass_trimming_equals_the_ring_by_ring_search() {
+        let radius: usize = 20;
+        let s = 2 * radius + 1;
+        // A kernel with a tail: exp(-d) with a ripple, all positive.
+        let data: Vec<f64> = (0..s * s)
+            .map(|i| {
+                let (y, x) = (
+                    (i / s) as f64 - radius as f64,
+                    (i % s) as f64 - radius as f64,
+                );
+                let d = x.hypot(y);
+                (-d).exp() * (1.5 + (0.7 * x + 0.3 * y).sin())
+            })
+            .collect();
+        let total: f64 = data.iter().sum();
+        let mut keep = radius;
+        let mut outside = 0.0;
+        for q in (0..radius).rev() {
+            let ring: f64 = (0..s)
+                .flat_map(|r| (0..s).map(move |c| (r, c)))
+                .filter(|&(r, c)| r.abs_diff(radius).max(c.abs_diff(radius)) == q + 1)
+                .map(|(r, c)| data[r * s + c])
+                .sum();
+            if outside + ring > TRIM_ENERGY * total {
+                break;
+            }
+            outside += ring;
+            keep = q;
+        }
+        let (r, out) = trim(radius, &data);
+        assert!(r < radius, "the tail is trimmed: {r}");
+        assert_eq!(r, keep);
+        let off = radius - keep;
+        let n = 2 * keep + 1;
+        let kept: Vec<f64> = (0..n * n)
+            .map(|i| data[(i / n + off) * s + off + i % n])
+            .collect();
+        let sum: f64 = kept.iter().sum();
+        let want: Vec<f64> = kept.iter().map(|v| v / sum).collect();
+        assert_eq!(out, want);
     }
 
     #[test]
