@@ -372,6 +372,46 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
     })
 }
 
+/// The rows of a layer's region that carry opacity: `rows` of `width` pixels from column
+/// `x0`, in arrays `stride` wide.
+struct Cut {
+    stride: usize,
+    x0: usize,
+    width: usize,
+    rows: std::ops::Range<usize>,
+}
+
+impl Cut {
+    /// One field to blur over the cut: premultiplied `colour` (opacity itself for `None`)
+    /// times `share(t)` of its near fraction `t`, in one pass. The products are those of
+    /// premultiplying, cutting and splitting in turn, in the same order: the same bits.
+    fn share(
+        &self,
+        colour: Option<&[f32]>,
+        alpha: &[f32],
+        near_t: &[f32],
+        share: impl Fn(f32) -> f32,
+    ) -> Vec<f32> {
+        let w = self.width;
+        let mut out = Vec::with_capacity(w * self.rows.len());
+        for y in self.rows.clone() {
+            let at = y * self.stride + self.x0;
+            let (a, t) = (&alpha[at..][..w], &near_t[at..][..w]);
+            match colour {
+                Some(c) => out.extend(
+                    c[at..][..w]
+                        .iter()
+                        .zip(a)
+                        .zip(t)
+                        .map(|((v, a), &t)| v * a * share(t)),
+                ),
+                None => out.extend(a.iter().zip(t).map(|(a, &t)| a * share(t))),
+            }
+        }
+        out
+    }
+}
+
 impl Context<'_> {
     /// The layer's colour and opacity over its working region, hidden part filled.
     fn layer_fields(&self, k: usize) -> LayerFields {
@@ -478,33 +518,32 @@ impl Context<'_> {
             y0: region.y0 + sy0,
             y1: region.y0 + sy1,
         };
-        let (sw, sh) = (shrunk.width(), shrunk.height());
-        let cut = |v: &[f32]| -> Vec<f32> {
-            let mut out = Vec::with_capacity(sw * sh);
-            for y in sy0..sy1 {
-                out.extend_from_slice(&v[y * rw + sx0..][..sw]);
-            }
-            out
+        let sw = shrunk.width();
+        // Premultiplied colour and opacity over the shrunk rows, split into the part blurred
+        // with this plane's PSF, (1 - t), and the part blurred with the next nearer plane's,
+        // t: each field in one pass over its rows (the products are those of premultiplying,
+        // cutting and splitting in turn, in the same order, so the same bits).
+        let cut = Cut {
+            stride: rw,
+            x0: sx0,
+            width: sw,
+            rows: sy0..sy1,
         };
-        // Premultiplied colour and opacity, split into the part blurred with this plane's
-        // PSF, (1 - t), and the part blurred with the next nearer plane's, t.
-        let mut fields: Vec<Vec<f32>> = Vec::with_capacity(8);
-        let premult = |c: usize| -> Vec<f32> {
-            let p: Vec<f32> = colour[c].iter().zip(&alpha).map(|(v, a)| v * a).collect();
-            cut(&p)
-        };
-        let whole: Vec<Vec<f32>> = vec![premult(0), premult(1), premult(2), cut(&alpha)];
-        let t = cut(&near_t);
-        if self.uses_next[k] {
-            for f in &whole {
-                fields.push(f.iter().zip(&t).map(|(v, t)| v * (1.0 - t)).collect());
-            }
-            for f in &whole {
-                fields.push(f.iter().zip(&t).map(|(v, t)| v * t).collect());
-            }
+        let sources: [Option<&[f32]>; 4] = [
+            Some(&colour[0][..]),
+            Some(&colour[1][..]),
+            Some(&colour[2][..]),
+            None,
+        ];
+        let fields: Vec<Vec<f32>> = if self.uses_next[k] {
+            let far = sources.map(|c| cut.share(c, &alpha, &near_t, |t| 1.0 - t));
+            let near = sources.map(|c| cut.share(c, &alpha, &near_t, |t| t));
+            far.into_iter().chain(near).collect()
         } else {
-            fields = whole;
-        }
+            sources
+                .map(|c| cut.share(c, &alpha, &near_t, |_| 1.0))
+                .into()
+        };
         LayerFields {
             region: shrunk,
             fields,
