@@ -26,8 +26,9 @@ EYES=normal,keratoconus
 MODES=colour,mono
 PHOTO=0
 
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
-[ $# -ge 1 ] || usage
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+fail() { echo "compare_commits.sh: $1" >&2; exit 2; }
+[ $# -ge 1 ] || { echo "compare_commits.sh: give the commit to compare against" >&2; usage; }
 # A commit id, not a relative name: HEAD~1 would move each time the worktree is reused.
 BASE=$(git -C "$ROOT" rev-parse --verify --quiet "$1^{commit}") \
     || { echo "not a commit: $1" >&2; exit 2; }
@@ -35,14 +36,22 @@ BASE_LABEL=$(git -C "$ROOT" rev-parse --short "$BASE")
 shift
 while [ $# -gt 0 ]; do
     case $1 in
-        --runs|--eyes|--modes) [ $# -ge 2 ] || usage ;;&
+        --runs|--eyes|--modes) [ $# -ge 2 ] || fail "$1 needs a value" ;;&
         --runs) RUNS=$2; shift 2 ;;
         --eyes) EYES=$2; shift 2 ;;
         --modes) MODES=$2; shift 2 ;;
         --photo) PHOTO=1; shift ;;
-        *) usage ;;
+        *) fail "unknown option $1" ;;
     esac
 done
+[[ $RUNS =~ ^[1-9][0-9]*$ ]] || fail "--runs must be a positive whole number, got '$RUNS'"
+for mode in ${MODES//,/ }; do
+    case $mode in
+        colour|mono) ;;
+        *) fail "--modes: unknown mode '$mode' (colour or mono)" ;;
+    esac
+done
+[ -n "${EYES//,/}" ] || fail "--eyes is empty"
 [ -x /usr/bin/time ] || { echo "needs GNU time at /usr/bin/time" >&2; exit 2; }
 
 echo "== building $BASE in $BASE_DIR/src and the working tree (release)"
@@ -117,7 +126,7 @@ for run in $(seq 1 "$RUNS"); do
             case $mode in
                 colour) flags="" ;;
                 mono) flags="--mono" ;;
-                *) echo "unknown mode $mode (colour or mono)" >&2; exit 2 ;;
+                *) fail "unknown mode $mode" ;;
             esac
             label="1920 x 1080, $eye, $mode"
             a=$(render base "$OLD" "$OUT/hd" ground.npy "$eye" "$flags" 1.25)

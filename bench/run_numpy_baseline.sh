@@ -32,6 +32,8 @@ WHOLE_FRAME=()
 usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 while [ $# -gt 0 ]; do
     case $1 in
+        --eyes|--modes|--size|--runs|--out)
+            [ $# -ge 2 ] || { echo "run_numpy_baseline.sh: $1 needs a value" >&2; exit 2; } ;;&
         --eyes) EYES=$2; shift 2 ;;
         --modes) MODES=$2; shift 2 ;;
         --mono) MODES=mono; shift ;;
