@@ -13,8 +13,9 @@
 //! `vsi render` end to end against an earlier commit, with file I/O and each run's own peak
 //! memory, is `bench/compare_commits.sh`; the numpy baseline is `bench/run_numpy_baseline.sh`.
 //!
-//! Wall times on a shared machine drift with its load: compare the ratios, which come from
-//! runs made back to back.
+//! The last column gives the speed issue's target where this bench measures that figure
+//! (docs/benchmarks.md, "Speed in colour"). Wall times on a shared machine drift with its
+//! load: compare the ratios, which come from runs made back to back.
 
 #[path = "scene.rs"]
 mod scene;
@@ -64,6 +65,33 @@ fn cpu_seconds() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// The speed issue's target for the PSF phase (s): the normal eye in colour at 1080p.
+fn psf_target_s(eye: &str, size: (usize, usize)) -> Option<f64> {
+    (eye == "normal" && size == (1920, 1080)).then_some(0.15)
+}
+
+/// The speed issue's target for a whole render (s, 2 cores). The targets are end to
+/// end with reading and writing, which this bench leaves out, so meeting one here is
+/// necessary, not sufficient.
+fn render_target_s(eye: &str, spectrum: Spectrum, size: (usize, usize)) -> Option<f64> {
+    match (eye, spectrum, size) {
+        ("normal", Spectrum::Rgb, (1920, 1080)) => Some(1.0),
+        ("keratoconus", Spectrum::Rgb, (1920, 1080)) => Some(2.0),
+        ("normal", Spectrum::Mono(_), (1920, 1080)) => Some(0.7),
+        ("keratoconus", Spectrum::Rgb, (4000, 3000)) => Some(8.0),
+        _ => None,
+    }
+}
+
+/// "met" or "missed" against a target, with the target; empty without one.
+fn against(target_s: Option<f64>, seconds: f64) -> String {
+    match target_s {
+        Some(t) if seconds <= t => format!("{t:.2} s: met"),
+        Some(t) => format!("{t:.2} s: missed ({:.1}x over)", seconds / t),
+        None => String::new(),
+    }
+}
+
 /// Wall and CPU seconds of the PSF phase, and the PSFs computed.
 fn psf_seconds(name: &str, engine: WaveEngine, arcmin: f64) -> (f64, f64, usize) {
     let opts = SimulateOptions {
@@ -83,8 +111,8 @@ fn main() {
     let (img, depth) = scene::ground_plane(w, h);
     let arcmin = img.arcmin_per_px();
     println!("ground plane {w} x {h}, {arcmin:.3} arcmin/px, colour unless marked mono");
-    println!("| figure | eye | time | baseline | ratio |");
-    println!("|---|---|---|---|---|");
+    println!("| figure | eye | time | baseline | ratio | speed target |");
+    println!("|---|---|---|---|---|---|");
     for name in &eyes {
         // VSI_BENCH_NO_BASELINE skips the slow reference (for profiling the fast path).
         let (fine, fine_cpu, _) = if std::env::var_os("VSI_BENCH_NO_BASELINE").is_some() {
@@ -94,9 +122,10 @@ fn main() {
         };
         let (fast, fast_cpu, count) = psf_seconds(name, WaveEngine::Nyquist, arcmin);
         println!(
-            "| PSF phase ({count} PSFs), baseline fine grid | {name} | {fast:.3} s ({fast_cpu:.2} s CPU) | {fine:.3} s ({fine_cpu:.2} s CPU) | {:.1}x ({:.1}x CPU) |",
+            "| PSF phase ({count} PSFs), baseline fine grid | {name} | {fast:.3} s ({fast_cpu:.2} s CPU) | {fine:.3} s ({fine_cpu:.2} s CPU) | {:.1}x ({:.1}x CPU) | {} |",
             fine / fast,
-            fine_cpu / fast_cpu
+            fine_cpu / fast_cpu,
+            against(psf_target_s(name, (w, h)), fast)
         );
     }
     if std::env::var_os("VSI_BENCH_PSF_ONLY").is_some() {
@@ -123,11 +152,13 @@ fn main() {
             let again = sim.render(&other, &depth, &Silent).unwrap();
             let again_s = t.elapsed().as_secs_f64();
             println!(
-                "| render (PSFs {:.2} s + layers {:.2} s) | {label} | {first_s:.2} s | | |",
-                first.seconds_psf, first.seconds_layers
+                "| render (PSFs {:.2} s + layers {:.2} s) | {label} | {first_s:.2} s | | | {} |",
+                first.seconds_psf,
+                first.seconds_layers,
+                against(render_target_s(name, spectrum, (w, h)), first_s)
             );
             println!(
-                "| render again, {} PSFs computed, baseline the first | {label} | {again_s:.2} s | {first_s:.2} s | {:.2}x |",
+                "| render again, {} PSFs computed, baseline the first | {label} | {again_s:.2} s | {first_s:.2} s | {:.2}x | |",
                 again.psfs_computed,
                 first_s / again_s
             );
