@@ -243,3 +243,36 @@ fn a_depth_nearer_than_a_centimetre_names_its_pixel() {
         other => panic!("{other}"),
     }
 }
+
+/// Regression (halo doubling traced rays it threw away): near planes of the normal eye at
+/// 1.25 arcmin per pixel have wave PSFs brighter than the halo floor at their border, and
+/// doubling their windows would need the geometric method, so they keep their wave windows.
+/// Each is computed once: the geometric PSF of the doubled window, which used to be traced,
+/// splatted and discarded, is no longer computed at all.
+#[test]
+fn halo_doubling_computes_no_geometric_psf_it_would_throw_away() {
+    let opts = SimulateOptions {
+        spectrum: Spectrum::Mono(MONO_WAVELENGTH_NM),
+        ..SimulateOptions::default()
+    };
+    let sim = Simulator::new(&eye("normal"), &opts).unwrap();
+    // 1.25 arcmin per pixel, depth from 2.9 to 3.0 D: four planes, all of them doubled
+    // for their halo on the ground-plane scene of the benchmarks.
+    let w = 8;
+    let image = LinearImage::from_interleaved(w, 1, 1.25, &vec![0.5; 3 * w]).unwrap();
+    let d = (0..w)
+        .map(|i| 2.9 + 0.1 * i as f32 / (w - 1) as f32)
+        .collect();
+    let depth = DepthMap::from_diopters(w, 1, d).unwrap();
+    let out = sim.render(&image, &depth, &Silent).unwrap();
+    let planes = out.planes_d.len();
+    assert!(planes >= 2, "{:?}", out.planes_d);
+    assert!(
+        out.methods
+            .iter()
+            .all(|m| *m == optics::psf::MethodUsed::Wave),
+        "{:?}",
+        out.methods
+    );
+    assert_eq!(out.psfs_computed, planes, "sizes {:?}", out.psf_sizes);
+}
