@@ -158,7 +158,7 @@ impl PsfEngine {
         grid: Grid,
         depths_d: &[f64],
     ) -> Result<PsfEngine, ComputeError> {
-        Self::build(eye, opts, grid, depths_d, &[opts.wavelength_nm], None)
+        Self::sharing_rays(eye, opts, grid, depths_d, false, None)
     }
 
     /// An engine with three channels at the display primaries [`RGB_WAVELENGTHS_NM`]
@@ -169,8 +169,7 @@ impl PsfEngine {
         grid: Grid,
         depths_d: &[f64],
     ) -> Result<PsfEngine, ComputeError> {
-        let w = RGB_WAVELENGTHS_NM.map(Some);
-        Self::build(eye, opts, grid, depths_d, &w, None)
+        Self::sharing_rays(eye, opts, grid, depths_d, true, None)
     }
 
     /// [`PsfEngine::new`], or [`PsfEngine::rgb`] when `rgb`, taking the traced rays of

@@ -237,7 +237,7 @@ impl PsfCache {
                 // One doubling lowers an Airy ring's border by 8x (rings fall as theta^-3);
                 // more would only chase a defocused disc's slow edge ringing. A doubling that
                 // would turn the plane geometric (no diffraction at all) keeps the smaller
-                // wave window instead.
+                // wave window instead: settled before the engine was built, above.
                 debug_assert!(
                     used == MethodUsed::Wave || halo_fallback[i].is_none(),
                     "a plane with a wave fallback is never computed geometric"
