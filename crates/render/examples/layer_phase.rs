@@ -13,7 +13,8 @@
 //! layers and peak memory. `VSI_OUT=FILE` also writes the result (raw little-endian `f32`, linear RGB, `H x W x 3`)
 //! for comparing two builds (`layer_phase -- compare A B`: largest difference and PSNR);
 //! `VSI_PER_CHANNEL=1` reduces each colour channel by its own factor
-//! (`RenderSettings::reduce_per_channel`).
+//! (`RenderSettings::reduce_per_channel`); `VSI_LAYERS=1` prints each layer's region, kernel
+//! radius and reduction factors.
 
 #[path = "../benches/scene.rs"]
 mod scene;
@@ -125,6 +126,21 @@ fn run(path: &str, w: usize, h: usize) {
         scene::peak_rss_mb(),
         rayon::current_num_threads()
     );
+    if std::env::var_os("VSI_LAYERS").is_some() {
+        for l in &out.layers {
+            let r = l.region;
+            println!(
+                "{:.4} D: region {}x{} at ({}, {}), kernel radius {}, reduce {:?}",
+                l.diopters,
+                r.width(),
+                r.height(),
+                r.x0,
+                r.y0,
+                l.kernel_radius,
+                l.reduce
+            );
+        }
+    }
     if let Ok(file) = std::env::var("VSI_OUT") {
         let rgb = out.image.to_interleaved();
         let mut bytes = Vec::with_capacity(4 * rgb.len());

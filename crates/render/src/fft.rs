@@ -45,31 +45,59 @@ impl Plans {
     }
 }
 
-/// Row spectra of an array: `rows` transformed rows of `cols` complex values, and the row of
-/// the `hf`-long column each one stands at (the others are zero).
+/// Rows transformed together by one task, whose spectra are stored as one group.
+const ROW_GROUP: usize = 8;
+
+/// Row spectra of an array: `at.len()` transformed rows of `cols` complex values, and the
+/// row of the `hf`-long column each one stands at (the others are zero).
+///
+/// They are stored by groups of [`ROW_GROUP`] rows, and within a group by blocks of
+/// [`COLUMN_BLOCK`] columns: the block's values of the group's rows, row-major. Gathering one
+/// block of columns for the column pass then reads one contiguous tile per group. Stored row
+/// by row, it read one cache line per row, each a row's length away from the last and so on
+/// a page of its own: TLB misses that made the gather a tenth of the layer phase.
 struct RowSpectra {
-    data: Vec<Complex32>,
+    groups: Vec<Vec<Complex32>>,
     at: Vec<usize>,
+    /// Whether the rows are `0, 1, 2, ...`: a column then needs zeroing only below them.
+    dense: bool,
 }
 
 /// Transforms real rows (each zero-padded to `wf`).
 fn row_spectra(p: &Plans, rows: &[(usize, &[f32])]) -> RowSpectra {
     let c = p.cols();
-    let mut data = vec![Complex32::default(); rows.len() * c];
-    data.par_chunks_mut(c).zip(rows.par_iter()).for_each_init(
-        || (vec![0.0f32; p.wf], p.r2c.make_scratch_vec()),
-        |(buf, scratch), (out, (_, src))| {
-            buf[..src.len()].copy_from_slice(src);
-            buf[src.len()..].fill(0.0);
-            p.r2c
-                .process_with_scratch(buf, out, scratch)
-                .expect("buffer sizes match the plan");
-        },
-    );
-    RowSpectra {
-        data,
-        at: rows.iter().map(|&(y, _)| y).collect(),
-    }
+    let groups = rows
+        .par_chunks(ROW_GROUP)
+        .map_init(
+            || {
+                (
+                    vec![0.0f32; p.wf],
+                    vec![Complex32::default(); ROW_GROUP * c],
+                    p.r2c.make_scratch_vec(),
+                )
+            },
+            |(buf, lines, scratch), group| {
+                for (line, (_, src)) in lines.chunks_exact_mut(c).zip(group) {
+                    buf[..src.len()].copy_from_slice(src);
+                    buf[src.len()..].fill(0.0);
+                    p.r2c
+                        .process_with_scratch(buf, line, scratch)
+                        .expect("buffer sizes match the plan");
+                }
+                let mut tiles = Vec::with_capacity(group.len() * c);
+                for j0 in (0..c).step_by(COLUMN_BLOCK) {
+                    let n = COLUMN_BLOCK.min(c - j0);
+                    for line in lines.chunks_exact(c).take(group.len()) {
+                        tiles.extend_from_slice(&line[j0..j0 + n]);
+                    }
+                }
+                tiles
+            },
+        )
+        .collect();
+    let at: Vec<usize> = rows.iter().map(|&(y, _)| y).collect();
+    let dense = at.iter().enumerate().all(|(i, &y)| i == y);
+    RowSpectra { groups, at, dense }
 }
 
 /// The rows of a kernel wrapped so that its centre sits at index `(0, 0)` of a `wf x hf` array.
@@ -96,12 +124,23 @@ fn column_block(
     out: &mut [Complex32],
     scratch: &mut [Complex32],
 ) {
-    let (c, hf) = (p.cols(), p.hf);
-    out.fill(Complex32::default());
-    for (i, &y) in spec.at.iter().enumerate() {
-        let src = &spec.data[i * c + j0..][..n];
-        for (b, v) in src.iter().enumerate() {
-            out[b * hf + y] = *v;
+    let hf = p.hf;
+    if spec.dense {
+        for col in out.chunks_exact_mut(hf) {
+            col[spec.at.len()..].fill(Complex32::default());
+        }
+    } else {
+        out.fill(Complex32::default());
+    }
+    for (g, tiles) in spec.groups.iter().enumerate() {
+        let rows = &spec.at[g * ROW_GROUP..][..tiles.len() / p.cols()];
+        // Every block before this one is COLUMN_BLOCK columns wide.
+        let tile = &tiles[j0 * rows.len()..][..n * rows.len()];
+        // Column by column, so that the writes run along each column (the tile is in cache).
+        for (b, col) in out.chunks_exact_mut(hf).enumerate() {
+            for (&y, v) in rows.iter().zip(tile[b..].iter().step_by(n)) {
+                col[y] = *v;
+            }
         }
     }
     p.fwd.process_with_scratch(out, scratch);
@@ -215,6 +254,8 @@ fn column_pass(
 }
 
 /// Output `o`'s rows transformed back to real values, the columns `cols` of each, row-major.
+/// Rows are taken [`ROW_GROUP`] at a time, so that each block's part of them is one
+/// contiguous read.
 fn inverse_rows(
     p: &Plans,
     blocks: &[Vec<Vec<Complex32>>],
@@ -225,31 +266,39 @@ fn inverse_rows(
     let c = p.cols();
     let ow = cols.len();
     let mut out = vec![0.0f32; rows * ow];
-    out.par_chunks_mut(ow.max(1)).enumerate().for_each_init(
-        || {
-            (
-                vec![Complex32::default(); c],
-                vec![0.0f32; p.wf],
-                p.c2r.make_scratch_vec(),
-            )
-        },
-        |(line, real, scratch), (y, dst)| {
-            for (bi, block) in blocks.iter().enumerate() {
-                let j0 = bi * COLUMN_BLOCK;
-                let n = COLUMN_BLOCK.min(c - j0);
-                line[j0..j0 + n].copy_from_slice(&block[o][y * n..][..n]);
-            }
-            // A real signal's DC (and, for even lengths, Nyquist) bins are real; rounding
-            // leaves a tiny imaginary part that the inverse must not see.
-            line[0].im = 0.0;
-            if p.wf.is_multiple_of(2) {
-                line[c - 1].im = 0.0;
-            }
-            p.c2r
-                .process_with_scratch(line, real, scratch)
-                .expect("buffer sizes match the plan");
-            dst.copy_from_slice(&real[cols.clone()]);
-        },
-    );
+    out.par_chunks_mut((ow * ROW_GROUP).max(1))
+        .enumerate()
+        .for_each_init(
+            || {
+                (
+                    vec![Complex32::default(); ROW_GROUP * c],
+                    vec![0.0f32; p.wf],
+                    p.c2r.make_scratch_vec(),
+                )
+            },
+            |(lines, real, scratch), (g, dst)| {
+                let (y0, count) = (g * ROW_GROUP, dst.len() / ow.max(1));
+                for (bi, block) in blocks.iter().enumerate() {
+                    let j0 = bi * COLUMN_BLOCK;
+                    let n = COLUMN_BLOCK.min(c - j0);
+                    let src = &block[o][y0 * n..][..count * n];
+                    for (line, values) in lines.chunks_exact_mut(c).zip(src.chunks_exact(n)) {
+                        line[j0..j0 + n].copy_from_slice(values);
+                    }
+                }
+                for (line, dst) in lines.chunks_exact_mut(c).zip(dst.chunks_exact_mut(ow)) {
+                    // A real signal's DC (and, for even lengths, Nyquist) bins are real;
+                    // rounding leaves a tiny imaginary part that the inverse must not see.
+                    line[0].im = 0.0;
+                    if p.wf.is_multiple_of(2) {
+                        line[c - 1].im = 0.0;
+                    }
+                    p.c2r
+                        .process_with_scratch(line, real, scratch)
+                        .expect("buffer sizes match the plan");
+                    dst.copy_from_slice(&real[cols.clone()]);
+                }
+            },
+        );
     out
 }
