@@ -120,8 +120,10 @@ impl PupilField {
                     }
                 },
             );
+        // A sincos per sample: in parallel, as the samples above (on one thread it was a
+        // tenth of the PSF phase, with the other core idle).
         let base = amp
-            .iter()
+            .par_iter()
             .zip(&w_um)
             .map(|(&a, &wv)| {
                 if a > 0.0 {
