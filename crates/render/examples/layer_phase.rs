@@ -13,7 +13,8 @@
 //! layers and peak memory. `VSI_OUT=FILE` also writes the result (raw little-endian `f32`, linear RGB, `H x W x 3`)
 //! for comparing two builds (`layer_phase -- compare A B`: largest difference and PSNR);
 //! `VSI_PER_CHANNEL=1` reduces each colour channel by its own factor
-//! (`RenderSettings::reduce_per_channel`); `VSI_LAYERS=1` prints each layer's region, kernel
+//! (`RenderSettings::reduce_per_channel`), `VSI_TOLERANCE=X` sets
+//! `RenderSettings::reduce_tolerance`; `VSI_LAYERS=1` prints each layer's region, kernel
 //! radius and reduction factors.
 
 #[path = "../benches/scene.rs"]
@@ -110,6 +111,10 @@ fn run(path: &str, w: usize, h: usize) {
     // The settings `vsi render` uses by default (Simulator::new without --exact).
     let settings = render::RenderSettings {
         reduce_per_channel: std::env::var_os("VSI_PER_CHANNEL").is_some(),
+        reduce_tolerance: std::env::var("VSI_TOLERANCE")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(render::RenderSettings::default().reduce_tolerance),
         ..render::RenderSettings::default()
     };
     let t = Instant::now();
