@@ -30,8 +30,10 @@ use crate::wavefront::Wavefront;
 
 /// Seed of the jitter hash: fixed so that the same input gives the same bytes.
 pub const SEED: u64 = 0x5653_495f_5053_4621;
-/// Sub-pixel resolution of the splat weights (steps per pixel).
-const SUBPIXEL_STEPS: u32 = 1024;
+/// Sub-pixel resolution of the splat weights (steps per pixel): `2^STEP_BITS`.
+const SUBPIXEL_STEPS: u32 = 1 << STEP_BITS;
+/// Bits of a splat position below the pixel.
+const STEP_BITS: u32 = 10;
 /// Quantisation of a ray's Stiles-Crawford weight (1.0 = this many units).
 const WEIGHT_UNITS: f64 = 4096.0;
 
@@ -85,9 +87,6 @@ struct Ray {
 /// Rays per chunk of the centre-intensity sum (fixed, so its bits do not depend on threads).
 const STREHL_CHUNK: usize = 1 << 16;
 
-/// Shift that makes every window position positive before truncation (pixels).
-const FLOOR_SHIFT: f32 = 1024.0;
-
 /// Where a splat puts rays: padded grid side `m`, centre offset, pixel scale, vergence.
 struct SplatGeometry {
     offset: f32,
@@ -98,26 +97,30 @@ struct SplatGeometry {
 
 /// Splats `rays` into the padded grid with area (bilinear) weights; `weight(k)` is ray `k`'s
 /// quantised intensity weight.
+///
+/// A ray's position is rounded once to sub-pixel steps, `p = round(f * steps)`: its pixel is
+/// `p >> STEP_BITS` and its fraction `p & (steps - 1)`. As `steps` is a power of two the
+/// product is exact, and for windows below 4096 px so is the rounding, so this is the same
+/// split as taking the pixel and then rounding the fraction: a fraction that rounds up to a
+/// whole step lands on the next pixel with fraction 0, which carries the same weights.
+/// Negative and NaN positions fall on the padding's first cell or outside, and are dropped.
+/// It costs two float-to-integer conversions a ray instead of four.
 #[inline]
 fn splat(grid: &mut [u64], rays: &[Ray], g: &SplatGeometry, weight: impl Fn(usize) -> u64) {
     let steps = SUBPIXEL_STEPS as f32;
     let s = SUBPIXEL_STEPS as u64;
+    let fraction = SUBPIXEL_STEPS as i32 - 1;
     // A ray touches the window when its box's lower-left pixel is in 0 ..= m - 2.
     let limit = (g.m - 1) as u32;
     let m = g.m;
     for (k, r) in rays.iter().enumerate() {
-        let fx = g.offset + (r.ax + r.bx * g.v) * g.inv_s;
-        let fy = g.offset + (r.ay + r.by * g.v) * g.inv_s;
-        // floor() is a library call on baseline x86-64; truncating a shifted positive
-        // value is the same floor for every position that can touch the window (NaN and
-        // far-away values land at negative indices and are skipped).
-        let ix = (fx + FLOOR_SHIFT) as i32 - FLOOR_SHIFT as i32;
-        let iy = (fy + FLOOR_SHIFT) as i32 - FLOOR_SHIFT as i32;
+        let px = ((g.offset + (r.ax + r.bx * g.v) * g.inv_s) * steps + 0.5) as i32;
+        let py = ((g.offset + (r.ay + r.by * g.v) * g.inv_s) * steps + 0.5) as i32;
+        let (ix, iy) = (px >> STEP_BITS, py >> STEP_BITS);
         if ix as u32 >= limit || iy as u32 >= limit {
             continue;
         }
-        let tx = ((fx - ix as f32) * steps + 0.5) as i32 as u64;
-        let ty = ((fy - iy as f32) * steps + 0.5) as i32 as u64;
+        let (tx, ty) = ((px & fraction) as u64, (py & fraction) as u64);
         let w = weight(k);
         let (wx0, wx1) = ((s - tx) * w, tx * w);
         let (wy0, wy1) = (s - ty, ty);
@@ -324,6 +327,100 @@ impl RaySet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The splat as it was written first: floor, then the fraction rounded to a step (four
+    /// float-to-integer conversions a ray). The one-rounding splat must give the same window.
+    fn splat_floor_then_fraction(grid: &mut [u64], rays: &[Ray], g: &SplatGeometry) {
+        let steps = SUBPIXEL_STEPS as f32;
+        let s = SUBPIXEL_STEPS as u64;
+        let limit = (g.m - 1) as u32;
+        let m = g.m;
+        let shift = 1024.0f32;
+        for r in rays {
+            let fx = g.offset + (r.ax + r.bx * g.v) * g.inv_s;
+            let fy = g.offset + (r.ay + r.by * g.v) * g.inv_s;
+            let ix = (fx + shift) as i32 - shift as i32;
+            let iy = (fy + shift) as i32 - shift as i32;
+            if ix as u32 >= limit || iy as u32 >= limit {
+                continue;
+            }
+            let tx = ((fx - ix as f32) * steps + 0.5) as i32 as u64;
+            let ty = ((fy - iy as f32) * steps + 0.5) as i32 as u64;
+            let w = WEIGHT_UNITS as u64;
+            let i = iy as usize * m + ix as usize;
+            grid[i] += (s - tx) * w * (s - ty);
+            grid[i + 1] += tx * w * (s - ty);
+            grid[i + m] += (s - tx) * w * ty;
+            grid[i + m + 1] += tx * w * ty;
+        }
+    }
+
+    #[test]
+    fn rounding_a_ray_once_splats_the_window_as_floor_then_fraction_did() {
+        // Real rays (a keratoconic eye) at several vergences and window sizes, and rays put
+        // on and just beside pixel and step boundaries, at the window's edges, outside it,
+        // and NaN.
+        let eye = crate::presets::preset("keratoconus").expect("preset").eye();
+        let mut rays = RaySet::new(&eye.wavefront, 1 << 14, 0.0).rays;
+        for i in -40..40 {
+            for d in [
+                -1e-4f32,
+                -1e-7,
+                0.0,
+                1e-7,
+                1e-4,
+                0.5 / 1024.0,
+                1.0 - 0.5 / 1024.0,
+            ] {
+                let a = i as f32 * 0.37 + d;
+                rays.push(Ray {
+                    ax: a,
+                    ay: -a,
+                    bx: 0.0,
+                    by: 0.0,
+                });
+                rays.push(Ray {
+                    ax: i as f32 + d,
+                    ay: 0.25,
+                    bx: 0.0,
+                    by: 0.0,
+                });
+            }
+        }
+        rays.push(Ray {
+            ax: f32::NAN,
+            ay: 0.0,
+            bx: 0.0,
+            by: 0.0,
+        });
+        rays.push(Ray {
+            ax: 1e30,
+            ay: -1e30,
+            bx: 0.0,
+            by: 0.0,
+        });
+        for size in [1usize, 2, 31, 101, 1023] {
+            for (v, inv_s) in [(0.0f32, 1.0f32), (0.7, 3.3), (-2.5, 0.9), (4.0, 17.0)] {
+                let m = size + 2;
+                let g = SplatGeometry {
+                    offset: (size / 2 + 1) as f32,
+                    inv_s,
+                    v,
+                    m,
+                };
+                let (mut new, mut old) = (vec![0u64; m * m], vec![0u64; m * m]);
+                splat(&mut new, &rays, &g, |_| WEIGHT_UNITS as u64);
+                splat_floor_then_fraction(&mut old, &rays, &g);
+                for r in 1..=size {
+                    assert_eq!(
+                        new[r * m + 1..r * m + 1 + size],
+                        old[r * m + 1..r * m + 1 + size],
+                        "size {size}, v {v}, row {r}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn concentric_map_stays_on_the_disk_and_covers_it_evenly() {
