@@ -9,7 +9,7 @@
 //!
 //! The FFT method ([`crate::fft`]) pads to 7-smooth lengths, keeps its plans in cached planners, and computes
 //! each field's spectrum once however many kernels it is convolved with (three RGB PSFs).
-//! [`Convolver::convolve_sum`] adds several convolutions into one output; the FFT method adds
+//! [`Convolver::convolve_fields`] adds several convolutions into one output; the FFT method adds
 //! their products in the frequency domain, so each output costs one inverse transform however
 //! many terms it has (a depth layer blurred by two planes' PSFs).
 
@@ -20,6 +20,30 @@ use realfft::RealFftPlanner;
 use rustfft::FftPlanner;
 
 use crate::fft::Plans;
+
+/// Writes row `y` of a field into a buffer, given a scratch buffer it may resize.
+pub(crate) type RowFn<'a> = dyn Fn(usize, &mut [f32], &mut Vec<f32>) + Sync + 'a;
+
+/// A field to convolve, `w x h`: its samples, row-major, or a function that writes its row
+/// `y` (`w` values) into a buffer, given a scratch buffer it may resize. The FFT method reads
+/// a field row by row, so a field given by rows is never held whole.
+#[derive(Clone, Copy)]
+pub(crate) enum Field<'a> {
+    /// The samples, `w x h` row-major (empty for a field no term uses).
+    Samples(&'a [f32]),
+    /// Row `y` written on demand.
+    Rows(&'a RowFn<'a>),
+}
+
+impl Field<'_> {
+    /// Writes row `y` (`w` values) into `out[..w]`.
+    pub(crate) fn row_into(&self, w: usize, y: usize, out: &mut [f32], scratch: &mut Vec<f32>) {
+        match self {
+            Field::Samples(s) => out[..w].copy_from_slice(&s[y * w..][..w]),
+            Field::Rows(f) => f(y, &mut out[..w], scratch),
+        }
+    }
+}
 
 /// A convolution kernel: `(2r+1) x (2r+1)` row-major samples in image orientation, centred on
 /// `(r, r)`. Not renormalised: it is used as given.
@@ -168,18 +192,34 @@ impl Convolver {
         self.convolve_sum(w, h, fields, kernels, &outputs)
     }
 
-    /// Like [`Convolver::convolve_valid`], but each output is the sum of the convolutions of
-    /// its terms, `(field, kernel)` pairs: `out[i]` is the sum over `(f, k)` in `outputs[i]`
-    /// of `fields[f]` convolved with `kernels[k]`. An output with no terms is zero; a field no
-    /// term names may be empty.
-    ///
-    /// # Panics
-    /// As [`Convolver::convolve_valid`], and if a term names a field or kernel not given.
+    #[cfg(test)]
+    /// [`Convolver::convolve_fields`] of fields given as samples.
     pub fn convolve_sum(
         &self,
         w: usize,
         h: usize,
         fields: &[&[f32]],
+        kernels: &[&Kernel],
+        outputs: &[Vec<(usize, usize)>],
+    ) -> Vec<Vec<f32>> {
+        let fields: Vec<Field> = fields.iter().map(|f| Field::Samples(f)).collect();
+        self.convolve_fields(w, h, &fields, kernels, outputs)
+    }
+
+    /// Like [`Convolver::convolve_valid`], but each output is the sum of the convolutions of
+    /// its terms, `(field, kernel)` pairs: `out[i]` is the sum over `(f, k)` in `outputs[i]`
+    /// of `fields[f]` convolved with `kernels[k]`. An output with no terms is zero; a field no
+    /// term names may be empty samples. Fields may be given row by row ([`Field::Rows`]).
+    ///
+    /// # Panics
+    /// If the fields are smaller than a kernel, a field of samples has the wrong length, the
+    /// kernels differ in radius, or a term names a field or kernel not given (programming
+    /// errors).
+    pub(crate) fn convolve_fields(
+        &self,
+        w: usize,
+        h: usize,
+        fields: &[Field],
         kernels: &[&Kernel],
         outputs: &[Vec<(usize, usize)>],
     ) -> Vec<Vec<f32>> {
@@ -196,10 +236,10 @@ impl Convolver {
         let usage = Usage::of(fields.len(), kernels.len(), outputs);
         // Fields no term names may be left empty.
         assert!(
-            fields
-                .iter()
-                .zip(&usage.fields)
-                .all(|(f, &used)| !used || f.len() == w * h),
+            fields.iter().zip(&usage.fields).all(|(f, &used)| match f {
+                Field::Samples(s) => !used || s.len() == w * h,
+                Field::Rows(_) => true,
+            }),
             "field length"
         );
         let method = match self.method {
@@ -207,16 +247,39 @@ impl Convolver {
             m => m,
         };
         match method {
-            Method::Direct => outputs
-                .iter()
-                .map(|terms| {
-                    let mut out = zeroed((w - 2 * r) * (h - 2 * r));
-                    for &(f, k) in terms {
-                        direct_add(w, h, fields[f], kernels[k], &mut out);
-                    }
-                    out
-                })
-                .collect(),
+            Method::Direct => {
+                // Direct summation reads the whole field: fields given by rows are sampled.
+                let whole: Vec<Vec<f32>> = fields
+                    .iter()
+                    .zip(&usage.fields)
+                    .map(|(f, &used)| match f {
+                        Field::Rows(_) if used => {
+                            let mut v = vec![0.0f32; w * h];
+                            v.par_chunks_mut(w)
+                                .enumerate()
+                                .for_each_init(Vec::new, |scratch, (y, line)| {
+                                    f.row_into(w, y, line, scratch)
+                                });
+                            v
+                        }
+                        _ => Vec::new(),
+                    })
+                    .collect();
+                let slice = |i: usize| match fields[i] {
+                    Field::Samples(s) => s,
+                    Field::Rows(_) => whole[i].as_slice(),
+                };
+                outputs
+                    .iter()
+                    .map(|terms| {
+                        let mut out = zeroed((w - 2 * r) * (h - 2 * r));
+                        for &(f, k) in terms {
+                            direct_add(w, h, slice(f), kernels[k], &mut out);
+                        }
+                        out
+                    })
+                    .collect()
+            }
             _ => self.fft_valid(w, h, fields, kernels, outputs, &usage),
         }
     }
@@ -244,7 +307,7 @@ impl Convolver {
         &self,
         w: usize,
         h: usize,
-        fields: &[&[f32]],
+        fields: &[Field],
         kernels: &[&Kernel],
         outputs: &[Vec<(usize, usize)>],
         usage: &Usage,

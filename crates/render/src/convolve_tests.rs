@@ -108,6 +108,37 @@ fn summed_outputs_match_the_sum_of_separate_convolutions() {
 }
 
 #[test]
+fn fields_given_row_by_row_convolve_to_the_same_bits_as_their_samples() {
+    // The renderer hands the convolver its fields as row samplers; both methods must see
+    // exactly the samples, including a field no term uses (left out) and one sampled twice.
+    let (w, h) = (37, 29);
+    let fields: Vec<Vec<f32>> = (0..3).map(|s| pseudo_random(w * h, 21 + s)).collect();
+    let ks = [
+        Kernel::new(2, pseudo_random(25, 5)),
+        Kernel::new(2, pseudo_random(25, 6)),
+    ];
+    let outputs = vec![vec![(0, 0), (2, 1)], vec![(2, 0)], vec![]];
+    let refs: Vec<&[f32]> = fields.iter().map(|f| f.as_slice()).collect();
+    let rows: Vec<_> = fields
+        .iter()
+        .map(|f| {
+            move |y: usize, out: &mut [f32], _: &mut Vec<f32>| out.copy_from_slice(&f[y * w..][..w])
+        })
+        .collect();
+    let by_rows = [
+        Field::Rows(&rows[0]),
+        Field::Samples(&[]),
+        Field::Rows(&rows[2]),
+    ];
+    for method in [Method::Direct, Method::Fft] {
+        let c = Convolver::new(method);
+        let want = c.convolve_sum(w, h, &refs, &[&ks[0], &ks[1]], &outputs);
+        let got = c.convolve_fields(w, h, &by_rows, &[&ks[0], &ks[1]], &outputs);
+        assert_eq!(got, want, "{method:?}");
+    }
+}
+
+#[test]
 fn the_cost_model_counts_one_inverse_transform_per_summed_output() {
     // A depth layer: 8 fields (two shares of RGB + opacity), two kernels, 4 outputs.
     let outputs: Vec<Vec<(usize, usize)>> = (0..4).map(|c| vec![(c, 0), (c + 4, 1)]).collect();

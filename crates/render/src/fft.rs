@@ -20,7 +20,7 @@ use realfft::{ComplexToReal, RealToComplex};
 use rustfft::num_complex::Complex32;
 use rustfft::Fft;
 
-use crate::convolve::Kernel;
+use crate::convolve::{Field, Kernel};
 
 /// Columns of the half-spectrum transformed together: eight complex values are one 64-byte
 /// cache line of each row, and a block's working set (every field, kernel and one output, a
@@ -63,10 +63,17 @@ struct RowSpectra {
     dense: bool,
 }
 
-/// Transforms real rows (each zero-padded to `wf`).
-fn row_spectra(p: &Plans, rows: &[(usize, &[f32])]) -> RowSpectra {
+/// Transforms real rows, each zero-padded to `wf`: row `i` stands at column position
+/// `at[i]`, and `fill(i, out, scratch)` writes its first `width` values into `out`.
+fn row_spectra(
+    p: &Plans,
+    at: Vec<usize>,
+    width: usize,
+    fill: impl Fn(usize, &mut [f32], &mut Vec<f32>) + Sync,
+) -> RowSpectra {
     let c = p.cols();
-    let groups = rows
+    let index: Vec<usize> = (0..at.len()).collect();
+    let groups = index
         .par_chunks(ROW_GROUP)
         .map_init(
             || {
@@ -74,12 +81,13 @@ fn row_spectra(p: &Plans, rows: &[(usize, &[f32])]) -> RowSpectra {
                     vec![0.0f32; p.wf],
                     vec![Complex32::default(); ROW_GROUP * c],
                     p.r2c.make_scratch_vec(),
+                    Vec::new(),
                 )
             },
-            |(buf, lines, scratch), group| {
-                for (line, (_, src)) in lines.chunks_exact_mut(c).zip(group) {
-                    buf[..src.len()].copy_from_slice(src);
-                    buf[src.len()..].fill(0.0);
+            |(buf, lines, scratch, sampled), group| {
+                for (line, &i) in lines.chunks_exact_mut(c).zip(group) {
+                    fill(i, &mut buf[..width], sampled);
+                    buf[width..].fill(0.0);
                     p.r2c
                         .process_with_scratch(buf, line, scratch)
                         .expect("buffer sizes match the plan");
@@ -95,7 +103,6 @@ fn row_spectra(p: &Plans, rows: &[(usize, &[f32])]) -> RowSpectra {
             },
         )
         .collect();
-    let at: Vec<usize> = rows.iter().map(|&(y, _)| y).collect();
     let dense = at.iter().enumerate().all(|(i, &y)| i == y);
     RowSpectra { groups, at, dense }
 }
@@ -152,7 +159,7 @@ fn column_block(
 pub(crate) fn convolve_sum(
     p: &Plans,
     (w, h): (usize, usize),
-    fields: &[&[f32]],
+    fields: &[Field],
     kernels: &[&Kernel],
     outputs: &[Vec<(usize, usize)>],
     (fields_used, kernels_used): (&[bool], &[bool]),
@@ -164,8 +171,9 @@ pub(crate) fn convolve_sum(
         .zip(fields_used)
         .map(|(f, &used)| {
             used.then(|| {
-                let rows: Vec<(usize, &[f32])> = (0..h).map(|y| (y, &f[y * w..][..w])).collect();
-                row_spectra(p, &rows)
+                row_spectra(p, (0..h).collect(), w, |y, out, scratch| {
+                    f.row_into(w, y, out, scratch)
+                })
             })
         })
         .collect();
@@ -175,9 +183,8 @@ pub(crate) fn convolve_sum(
         .map(|(k, &used)| {
             used.then(|| {
                 let lines = kernel_rows(p, k);
-                let rows: Vec<(usize, &[f32])> =
-                    lines.iter().map(|(y, l)| (*y, l.as_slice())).collect();
-                row_spectra(p, &rows)
+                let at = lines.iter().map(|(y, _)| *y).collect();
+                row_spectra(p, at, p.wf, |i, out, _| out.copy_from_slice(&lines[i].1))
             })
         })
         .collect();

@@ -34,7 +34,7 @@ use std::borrow::Borrow;
 use rayon::prelude::*;
 
 use crate::composite::Accumulator;
-use crate::convolve::{Convolver, Kernel, Method};
+use crate::convolve::{Convolver, Field, Kernel, Method};
 use crate::fill::{dilate, fill_nearest, pull_push};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor, upsample};
 use crate::layers::{Assignment, Rect, Role};
@@ -674,13 +674,32 @@ impl Context<'_> {
         let r = kernels[0].radius();
         let mut used = vec![false; lf.fields.len()];
         jobs.iter().flatten().for_each(|&(fi, _)| used[fi] = true);
+        // The fields are sampled row by row as the convolution reads them (never held whole
+        // on the convolution's grid: that was eight allocations, each zeroed and faulted in,
+        // per layer).
+        let convolve = |x0: isize, y0: isize, iw: usize, ih: usize, ks: &[Kernel]| {
+            let sampler = &lf.sampler(x0, y0, iw, ih, f);
+            let rows: Vec<_> = (0..lf.fields.len())
+                .map(|fi| {
+                    move |y: usize, out: &mut [f32], s: &mut Vec<f32>| sampler.row(fi, y, out, s)
+                })
+                .collect();
+            let fields: Vec<Field> = (0..lf.fields.len())
+                .map(|fi| {
+                    if used[fi] {
+                        Field::Rows(&rows[fi])
+                    } else {
+                        Field::Samples(&[])
+                    }
+                })
+                .collect();
+            let ks: Vec<&Kernel> = ks.iter().collect();
+            self.convolver.convolve_fields(iw, ih, &fields, &ks, jobs)
+        };
         if f == 1 {
             let (iw, ih) = (out.width() + 2 * r, out.height() + 2 * r);
             let (x0, y0) = (out.x0 as isize - r as isize, out.y0 as isize - r as isize);
-            let input = lf.extract(x0, y0, iw, ih, 1, &used);
-            let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
-            let ks: Vec<&Kernel> = kernels.iter().collect();
-            return self.convolver.convolve_sum(iw, ih, &fields, &ks, jobs);
+            return convolve(x0, y0, iw, ih, kernels);
         }
         let coarse: Vec<Kernel> = kernels.iter().map(|kk| coarse_kernel(kk, f)).collect();
         let rc = coarse.iter().map(Kernel::radius).max().unwrap_or(0);
@@ -694,10 +713,7 @@ impl Context<'_> {
         let cy1 = (out.y1 as isize + fi - 1).div_euclid(fi) + 1;
         let (cw, ch) = ((cx1 - cx0) as usize, (cy1 - cy0) as usize);
         let (iw, ih) = (cw + 2 * rc, ch + 2 * rc);
-        let input = lf.extract(cx0 - rc as isize, cy0 - rc as isize, iw, ih, f, &used);
-        let fields: Vec<&[f32]> = input.iter().map(|v| v.as_slice()).collect();
-        let ks: Vec<&Kernel> = coarse.iter().collect();
-        let small = self.convolver.convolve_sum(iw, ih, &fields, &ks, jobs);
+        let small = convolve(cx0 - rc as isize, cy0 - rc as isize, iw, ih, &coarse);
         small
             .iter()
             .map(|s| upsample(s, cw, ch, cx0, cy0, f, out))

@@ -6,8 +6,6 @@
 //! beyond the frame). A coarse cell `m` covers frame pixels `[m f, m f + f)` along each axis,
 //! and box reduction averages them (the way back is [`crate::kernel::upsample`]).
 
-use rayon::prelude::*;
-
 use crate::layers::Rect;
 
 /// Premultiplied colour (3) and opacity (1) of a layer over a region of the frame; zero
@@ -40,60 +38,67 @@ impl LayerFields {
         out
     }
 
-    /// The fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may lie outside),
-    /// each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain sampling); for
-    /// `f > 1` coordinates are in units of blocks. Only the fields marked in `wanted` are
-    /// sampled; the others are left empty.
-    pub(crate) fn extract(
+    /// The sampling of the fields over `[x0, x0 + w) x [y0, y0 + h)` (frame coordinates, may
+    /// lie outside), each pixel the mean of a `f x f` block of frame pixels (`f = 1`: plain
+    /// sampling); for `f > 1` coordinates are in units of blocks.
+    pub(crate) fn sampler(
         &self,
         x0: isize,
         y0: isize,
         w: usize,
         h: usize,
         f: usize,
-        wanted: &[bool],
-    ) -> Vec<Vec<f32>> {
+    ) -> Sampler<'_> {
         let r = &self.region;
-        let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
-        let yt = Self::taps(y0, h, f, self.frame.1, r.y0, r.y1);
+        Sampler {
+            fields: self,
+            xt: Self::taps(x0, w, f, self.frame.0, r.x0, r.x1),
+            yt: Self::taps(y0, h, f, self.frame.1, r.y0, r.y1),
+            w,
+            f,
+        }
+    }
+}
+
+/// A layer's fields sampled onto a convolution's input grid, row by row: the convolution
+/// transforms each row as it comes, so the whole input is never held.
+pub(crate) struct Sampler<'a> {
+    fields: &'a LayerFields,
+    xt: Vec<Option<usize>>,
+    yt: Vec<Option<usize>>,
+    w: usize,
+    f: usize,
+}
+
+impl Sampler<'_> {
+    /// Writes row `oy` of field `fi` (`w` values) into `line`; `scratch` is a buffer the call
+    /// may resize (a block's rows summed, for `f > 1`).
+    pub(crate) fn row(&self, fi: usize, oy: usize, line: &mut [f32], scratch: &mut Vec<f32>) {
+        let (src, rw, f) = (&self.fields.fields[fi], self.fields.region.width(), self.f);
+        let line = &mut line[..self.w];
+        if f == 1 {
+            match self.yt[oy] {
+                Some(ty) => {
+                    let row = &src[ty * rw..][..rw];
+                    for (v, tx) in line.iter_mut().zip(&self.xt) {
+                        *v = tx.map_or(0.0, |t| row[t]);
+                    }
+                }
+                None => line.fill(0.0),
+            }
+            return;
+        }
         let norm = 1.0 / (f * f) as f32;
-        let rw = r.width();
-        (0..self.fields.len())
-            .map(|fi| {
-                if !wanted[fi] {
-                    return Vec::new();
-                }
-                let src = &self.fields[fi];
-                // Every pixel is written (not added to), so fresh pages need no zeroing pass.
-                let mut out = vec![0.0f32; w * h];
-                if f == 1 {
-                    out.par_chunks_mut(w).zip(&yt).for_each(|(line, ty)| {
-                        if let Some(ty) = ty {
-                            let row = &src[ty * rw..][..rw];
-                            for (v, tx) in line.iter_mut().zip(&xt) {
-                                *v = tx.map_or(0.0, |t| row[t]);
-                            }
-                        }
-                    });
-                    return out;
-                }
-                out.par_chunks_mut(w).enumerate().for_each_init(
-                    || vec![0.0f32; rw],
-                    |rows, (oy, line)| {
-                        // The block's rows summed first, then its columns.
-                        rows.fill(0.0);
-                        for ty in yt[oy * f..][..f].iter().flatten() {
-                            let row = &src[ty * rw..][..rw];
-                            rows.iter_mut().zip(row).for_each(|(a, b)| *a += b);
-                        }
-                        for (v, tx) in line.iter_mut().zip(xt.chunks(f)) {
-                            let sum: f32 = tx.iter().flatten().map(|&t| rows[t]).sum();
-                            *v = sum * norm;
-                        }
-                    },
-                );
-                out
-            })
-            .collect()
+        // The block's rows summed first, then its columns.
+        scratch.clear();
+        scratch.resize(rw, 0.0);
+        for ty in self.yt[oy * f..][..f].iter().flatten() {
+            let row = &src[ty * rw..][..rw];
+            scratch.iter_mut().zip(row).for_each(|(a, b)| *a += b);
+        }
+        for (v, tx) in line.iter_mut().zip(self.xt.chunks(f)) {
+            let sum: f32 = tx.iter().flatten().map(|&t| scratch[t]).sum();
+            *v = sum * norm;
+        }
     }
 }
