@@ -50,9 +50,11 @@ impl LayerFields {
         f: usize,
     ) -> Sampler<'_> {
         let r = &self.region;
+        let xt = Self::taps(x0, w, f, self.frame.0, r.x0, r.x1);
         Sampler {
             fields: self,
-            xt: Self::taps(x0, w, f, self.frame.0, r.x0, r.x1),
+            runs: if f == 1 { Run::of(&xt) } else { Vec::new() },
+            xt,
             yt: Self::taps(y0, h, f, self.frame.1, r.y0, r.y1),
             w,
             f,
@@ -64,6 +66,8 @@ impl LayerFields {
 /// transforms each row as it comes, so the whole input is never held.
 pub(crate) struct Sampler<'a> {
     fields: &'a LayerFields,
+    /// `xt` as runs, for `f = 1`.
+    runs: Vec<Run>,
     xt: Vec<Option<usize>>,
     yt: Vec<Option<usize>>,
     w: usize,
@@ -80,8 +84,15 @@ impl Sampler<'_> {
             match self.yt[oy] {
                 Some(ty) => {
                     let row = &src[ty * rw..][..rw];
-                    for (v, tx) in line.iter_mut().zip(&self.xt) {
-                        *v = tx.map_or(0.0, |t| row[t]);
+                    let mut at = 0;
+                    for run in &self.runs {
+                        let out = &mut line[at..at + run.len];
+                        match run.from {
+                            From::Zero => out.fill(0.0),
+                            From::Along(t) => out.copy_from_slice(&row[t..t + run.len]),
+                            From::Edge(t) => out.fill(row[t]),
+                        }
+                        at += run.len;
                     }
                 }
                 None => line.fill(0.0),
@@ -100,5 +111,89 @@ impl Sampler<'_> {
             let sum: f32 = tx.iter().flatten().map(|&t| scratch[t]).sum();
             *v = sum * norm;
         }
+    }
+}
+
+/// Where a run of output pixels takes its values along a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum From {
+    /// Outside the region: zero.
+    Zero,
+    /// Region pixels `t, t + 1, ...`.
+    Along(usize),
+    /// Region pixel `t` repeated (the frame's edge, replicated).
+    Edge(usize),
+}
+
+/// A run of output pixels sampled alike: a row's taps are zeros, then pixels along the region,
+/// then copies of the frame's edge, so a row is a few copies and fills, not a tap a pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Run {
+    len: usize,
+    from: From,
+}
+
+impl Run {
+    /// The taps `xt` (region-relative index of each output pixel, `None` outside) as runs.
+    fn of(xt: &[Option<usize>]) -> Vec<Run> {
+        let mut runs: Vec<Run> = Vec::new();
+        for &tap in xt {
+            if let Some(last) = runs.last_mut() {
+                let grows = match (last.from, tap) {
+                    (From::Zero, None) => true,
+                    (From::Along(t), Some(u)) if u == t + last.len => true,
+                    // A one-pixel run followed by the same pixel is the frame's edge repeated.
+                    (From::Along(t), Some(u)) if last.len == 1 && u == t => {
+                        last.from = From::Edge(t);
+                        true
+                    }
+                    (From::Edge(t), Some(u)) => u == t,
+                    _ => false,
+                };
+                if grows {
+                    last.len += 1;
+                    continue;
+                }
+            }
+            runs.push(Run {
+                len: 1,
+                from: tap.map_or(From::Zero, From::Along),
+            });
+        }
+        runs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The taps any run list stands for, one per output pixel.
+    fn expand(runs: &[Run]) -> Vec<Option<usize>> {
+        runs.iter()
+            .flat_map(|r| {
+                (0..r.len).map(move |i| match r.from {
+                    From::Zero => None,
+                    From::Along(t) => Some(t + i),
+                    From::Edge(t) => Some(t),
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn runs_stand_for_every_tap() {
+        // Frame 10 px, region [2, 7): windows inside, overhanging either edge, and wider
+        // than the frame.
+        for (start, n) in [(3isize, 3usize), (-4, 8), (5, 9), (-6, 22), (0, 1), (9, 4)] {
+            let xt = LayerFields::taps(start, n, 1, 10, 2, 7);
+            let runs = Run::of(&xt);
+            assert_eq!(expand(&runs), xt, "start {start}, n {n}: {runs:?}");
+        }
+        // A region at the frame's edges: the replicated edge pixels are runs of one value.
+        let xt = LayerFields::taps(-3, 16, 1, 10, 0, 10);
+        let runs = Run::of(&xt);
+        assert_eq!(expand(&runs), xt);
+        assert_eq!(runs.len(), 3, "{runs:?}");
     }
 }
