@@ -339,8 +339,10 @@ mod tests {
         for r in rays {
             let fx = g.offset + (r.ax + r.bx * g.v) * g.inv_s;
             let fy = g.offset + (r.ay + r.by * g.v) * g.inv_s;
-            let ix = (fx + shift) as i32 - shift as i32;
-            let iy = (fy + shift) as i32 - shift as i32;
+            // Wrapping, as release builds did: a ray far off the window wraps to a skipped
+            // index (a debug build's overflow check would stop on it instead).
+            let ix = ((fx + shift) as i32).wrapping_sub(shift as i32);
+            let iy = ((fy + shift) as i32).wrapping_sub(shift as i32);
             if ix as u32 >= limit || iy as u32 >= limit {
                 continue;
             }
