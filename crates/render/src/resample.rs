@@ -88,9 +88,9 @@ impl Sampler<'_> {
                     for run in &self.runs {
                         let out = &mut line[at..at + run.len];
                         match run.from {
-                            From::Zero => out.fill(0.0),
-                            From::Along(t) => out.copy_from_slice(&row[t..t + run.len]),
-                            From::Edge(t) => out.fill(row[t]),
+                            Source::Zero => out.fill(0.0),
+                            Source::Along(t) => out.copy_from_slice(&row[t..t + run.len]),
+                            Source::Edge(t) => out.fill(row[t]),
                         }
                         at += run.len;
                     }
@@ -116,7 +116,7 @@ impl Sampler<'_> {
 
 /// Where a run of output pixels takes its values along a row.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum From {
+enum Source {
     /// Outside the region: zero.
     Zero,
     /// Region pixels `t, t + 1, ...`.
@@ -130,7 +130,7 @@ enum From {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Run {
     len: usize,
-    from: From,
+    from: Source,
 }
 
 impl Run {
@@ -140,14 +140,14 @@ impl Run {
         for &tap in xt {
             if let Some(last) = runs.last_mut() {
                 let grows = match (last.from, tap) {
-                    (From::Zero, None) => true,
-                    (From::Along(t), Some(u)) if u == t + last.len => true,
+                    (Source::Zero, None) => true,
+                    (Source::Along(t), Some(u)) if u == t + last.len => true,
                     // A one-pixel run followed by the same pixel is the frame's edge repeated.
-                    (From::Along(t), Some(u)) if last.len == 1 && u == t => {
-                        last.from = From::Edge(t);
+                    (Source::Along(t), Some(u)) if last.len == 1 && u == t => {
+                        last.from = Source::Edge(t);
                         true
                     }
-                    (From::Edge(t), Some(u)) => u == t,
+                    (Source::Edge(t), Some(u)) => u == t,
                     _ => false,
                 };
                 if grows {
@@ -157,7 +157,7 @@ impl Run {
             }
             runs.push(Run {
                 len: 1,
-                from: tap.map_or(From::Zero, From::Along),
+                from: tap.map_or(Source::Zero, Source::Along),
             });
         }
         runs
@@ -173,9 +173,9 @@ mod tests {
         runs.iter()
             .flat_map(|r| {
                 (0..r.len).map(move |i| match r.from {
-                    From::Zero => None,
-                    From::Along(t) => Some(t + i),
-                    From::Edge(t) => Some(t),
+                    Source::Zero => None,
+                    Source::Along(t) => Some(t + i),
+                    Source::Edge(t) => Some(t),
                 })
             })
             .collect()
@@ -189,6 +189,15 @@ mod tests {
             let xt = LayerFields::taps(start, n, 1, 10, 2, 7);
             let runs = Run::of(&xt);
             assert_eq!(expand(&runs), xt, "start {start}, n {n}: {runs:?}");
+        }
+        // Regions at one edge of the frame, windows overhanging that edge.
+        for (start, n, r0, r1) in [(-5isize, 12usize, 0usize, 4usize), (4, 12, 6, 10)] {
+            let xt = LayerFields::taps(start, n, 1, 10, r0, r1);
+            assert_eq!(
+                expand(&Run::of(&xt)),
+                xt,
+                "start {start}, region {r0}..{r1}"
+            );
         }
         // A region at the frame's edges: the replicated edge pixels are runs of one value.
         let xt = LayerFields::taps(-3, 16, 1, 10, 0, 10);
