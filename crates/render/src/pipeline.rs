@@ -478,12 +478,13 @@ impl Context<'_> {
             let [c0, c1, c2] = &mut colour;
             pull_push(rw, rh, &mut [c0, c1, c2], &known);
             let visible: Vec<bool> = known.iter().map(|&v| v > 0.0).collect();
-            let mut nearest_t = near_t.clone();
-            fill_nearest(rw, rh, &mut nearest_t, &visible);
             // Where the hidden surface is this layer's own continuation (a slope running on
             // under nearer layers), its depth gives the share directly; allow up to one plane
             // beyond the nearest visible pixel's share, so a distant occluder does not count.
+            // (A layer blurred by its own plane's PSF alone has no share to fill.)
             if self.uses_next[k] {
+                let mut nearest_t = near_t.clone();
+                fill_nearest(rw, rh, &mut nearest_t, &visible);
                 let (dk, dn) = (self.diopters[k], self.diopters[k + 1]);
                 for j in 0..rw * rh {
                     if hidden[j] {
