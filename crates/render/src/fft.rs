@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use realfft::{ComplexToReal, RealToComplex};
-use rustfft::num_complex::Complex32;
+use rustfft::num_complex::{Complex, Complex32};
 use rustfft::Fft;
 
 use crate::convolve::{Field, Kernel};
@@ -105,6 +105,16 @@ fn row_spectra(
         .collect();
     let dense = at.iter().enumerate().all(|(i, &y)| i == y);
     RowSpectra { groups, at, dense }
+}
+
+/// Zeroes the imaginary parts of a real signal's half spectrum (`n / 2 + 1` bins of an
+/// `n`-point transform) at DC and, for even `n`, at Nyquist: those bins are real, and the
+/// tiny imaginary part rounding leaves there is refused by the inverse real transform.
+pub(crate) fn clear_real_ends<T: rustfft::num_traits::Zero>(half: &mut [Complex<T>], n: usize) {
+    half[0].im = T::zero();
+    if n.is_multiple_of(2) {
+        half[n / 2].im = T::zero();
+    }
 }
 
 /// The rows of a kernel wrapped so that its centre sits at index `(0, 0)` of a `wf x hf` array.
@@ -294,12 +304,7 @@ fn inverse_rows(
                     }
                 }
                 for (line, dst) in lines.chunks_exact_mut(c).zip(dst.chunks_exact_mut(ow)) {
-                    // A real signal's DC (and, for even lengths, Nyquist) bins are real;
-                    // rounding leaves a tiny imaginary part that the inverse must not see.
-                    line[0].im = 0.0;
-                    if p.wf.is_multiple_of(2) {
-                        line[c - 1].im = 0.0;
-                    }
+                    clear_real_ends(line, p.wf);
                     p.c2r
                         .process_with_scratch(line, real, scratch)
                         .expect("buffer sizes match the plan");

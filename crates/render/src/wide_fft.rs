@@ -110,12 +110,7 @@ impl Plan {
             },
             |(line, buf, scratch), (y, out)| {
                 line.copy_from_slice(&rows[y * c..][..c]);
-                // A real array's spectrum has real end bins; rounding leaves a trace that the
-                // inverse transform refuses.
-                line[0].im = 0.0;
-                if self.n.is_multiple_of(2) {
-                    line[c - 1].im = 0.0;
-                }
+                crate::fft::clear_real_ends(line, self.n);
                 self.c2r
                     .process_with_scratch(line, buf, scratch)
                     .expect("buffer lengths match the plan");
