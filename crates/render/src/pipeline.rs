@@ -1,21 +1,21 @@
 //! The render: layers from depth, hidden parts filled, each blurred by its plane's PSF,
 //! composited far to near.
 //!
-//! First the pixels of occluding edges are split between their two surfaces ([`crate::matte`]):
+//! First the pixels of occluding edges are split between their two surfaces (the `matte` module):
 //! the far part stays in the image at the far depth, the near part joins the near layer with
 //! its share of opacity.
 //!
-//! Per layer `k` (see [`crate::layers`] for the split):
+//! Per layer `k` (the `layers` module does the split):
 //! 1. The layer's visible pixels and their bounding box; the region worked on is that box grown
 //!    by the fill radius `R_k = r_k + max_{j nearer} r_j` (`r` a kernel radius in pixels): a
 //!    nearer layer's blurred edge is transparent up to `r_j` inside it, and this layer's own
 //!    blur reaches `r_k` further, so that much of the hidden part can show.
 //! 2. Hidden pixels (a nearer surface in front) within `R_k` of visible ones are given opacity
-//!    1 and colours from pull-push of the visible ones ([`crate::fill`]): behind a near object
+//!    1 and colours from pull-push of the visible ones (the `fill` module): behind a near object
 //!    the far layer continues, so its blur pulls in plausible colour, not black.
 //! 3. Colour (premultiplied) and opacity are convolved over that region grown by `r_k`, the
 //!    share `1 - t` of each pixel with this plane's kernel and the share `t` with the next
-//!    plane's (see [`crate::layers`]), and added; the scene is extended beyond the frame by edge
+//!    plane's (the `layers` module), and added; the scene is extended beyond the frame by edge
 //!    replication (so the frame does not darken at its edges). Hidden pixels take `t` from
 //!    their own depth, within one plane of the nearest visible pixel's.
 //! 4. The result is put "over" the layers behind it; at the end colour is divided by coverage.
@@ -23,10 +23,10 @@
 //! Reduced resolution: when a render has more than one plane and a kernel is wide and smooth,
 //! the layer is box-averaged by an integer factor `f`, convolved with the kernel resampled to
 //! the coarse grid and upsampled bilinearly. `f` is the largest factor (at most
-//! [`crate::kernel::MAX_REDUCE`]) whose extra blur changes a sharp edge's blurred profile by at
+//! `MAX_REDUCE`, 8) whose extra blur changes a sharp edge's blurred profile by at
 //! most [`RenderSettings::reduce_tolerance`] and that keeps at least
 //! [`RenderSettings::min_coarse_px`] coarse pixels across the kernel
-//! ([`crate::kernel::reduce_factor`]). A single-plane (flat) render always runs at full
+//! (`kernel::reduce_factor`). A single-plane (flat) render always runs at full
 //! resolution, so it equals the image convolved with that plane's PSF.
 
 use std::borrow::Borrow;
@@ -35,13 +35,14 @@ use rayon::prelude::*;
 
 use crate::composite::Accumulator;
 use crate::convolve::{Convolver, Field, Kernel, Method};
-use crate::fill::{dilate, fill_nearest, pull_push};
 use crate::kernel::{coarse_kernel, kernel_for, reduce_factor, upsample};
-use crate::layers::{Assignment, Rect, Role};
+use crate::layers::{Assignment, Rect};
 use crate::matte::EdgeSplit;
 use crate::resample::LayerFields;
 use crate::RenderError;
 use raster::{DepthMap, LinearImage};
+
+mod fields;
 
 /// Default smallest depth jump for an occluding edge (D): about two of the seed's plane
 /// spacings at a 6 mm pupil, below which a pixel's blur barely depends on its layer.
@@ -88,7 +89,7 @@ pub struct RenderSettings {
     /// Layers blurred at once, each on its own thread (default 0: twice the rayon threads).
     pub layers_in_flight: usize,
     /// Split the pixels of occluding edges between their two surfaces before layering
-    /// (default true; see [`crate::matte`]). Off, each edge pixel goes whole to its depth.
+    /// (default true; the `matte` module). Off, each edge pixel goes whole to its depth.
     pub matte_edges: bool,
     /// Smallest jump in dioptric distance between neighbouring pixels that can be an
     /// occluding edge for matting (default 0.1 D, two plane spacings at a 6 mm pupil).
@@ -372,186 +373,7 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
     })
 }
 
-/// The rows of a layer's region that carry opacity: `rows` of `width` pixels from column
-/// `x0`, in arrays `stride` wide.
-struct Cut {
-    stride: usize,
-    x0: usize,
-    width: usize,
-    rows: std::ops::Range<usize>,
-}
-
-impl Cut {
-    /// One field to blur over the cut: premultiplied `colour` (opacity itself for `None`)
-    /// times `share(t)` of its near fraction `t`, in one pass. The products are those of
-    /// premultiplying, cutting and splitting in turn, in the same order: the same bits.
-    fn share(
-        &self,
-        colour: Option<&[f32]>,
-        alpha: &[f32],
-        near_t: &[f32],
-        share: impl Fn(f32) -> f32,
-    ) -> Vec<f32> {
-        let w = self.width;
-        let mut out = Vec::with_capacity(w * self.rows.len());
-        for y in self.rows.clone() {
-            let at = y * self.stride + self.x0;
-            let (a, t) = (&alpha[at..][..w], &near_t[at..][..w]);
-            match colour {
-                Some(c) => out.extend(
-                    c[at..][..w]
-                        .iter()
-                        .zip(a)
-                        .zip(t)
-                        .map(|((v, a), &t)| v * a * share(t)),
-                ),
-                None => out.extend(a.iter().zip(t).map(|(a, &t)| a * share(t))),
-            }
-        }
-        out
-    }
-}
-
 impl Context<'_> {
-    /// The layer's colour and opacity over its working region, hidden part filled.
-    fn layer_fields(&self, k: usize) -> LayerFields {
-        let (w, h) = (self.image.width(), self.image.height());
-        let vis_box = self.boxes[k].expect("only non-empty layers are blurred");
-        let fr = self.fill_radius[k];
-        let region = if self.crop {
-            vis_box.grown_clipped(fr, w, h)
-        } else {
-            Rect {
-                x0: 0,
-                x1: w,
-                y0: 0,
-                y1: h,
-            }
-        };
-        let (rw, rh) = (region.width(), region.height());
-        let mut alpha = vec![0.0f32; rw * rh];
-        let mut known = vec![0.0f32; rw * rh];
-        let mut near_t = vec![0.0f32; rw * rh];
-        let mut hidden = vec![false; rw * rh];
-        let mut colour: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0f32; rw * rh]);
-        for ry in 0..rh {
-            for rx in 0..rw {
-                let (i, j) = ((region.y0 + ry) * w + region.x0 + rx, ry * rw + rx);
-                match self.assign.role(i, k) {
-                    Role::Visible(t) => {
-                        alpha[j] = 1.0;
-                        near_t[j] = t;
-                        known[j] = 1.0;
-                        for (c, col) in colour.iter_mut().enumerate() {
-                            col[j] = self.image.channel(c)[i];
-                        }
-                    }
-                    Role::Hidden => hidden[j] = true,
-                    Role::Empty => {}
-                }
-            }
-        }
-        let inside = |i: usize| {
-            let (x, y) = (i % w, i / w);
-            ((region.x0..region.x1).contains(&x) && (region.y0..region.y1).contains(&y))
-                .then(|| (y - region.y0) * rw + x - region.x0)
-        };
-        for p in self.edges.far(k) {
-            if let Some(j) = inside(p.place.index) {
-                for (col, v) in colour.iter_mut().zip(p.colour) {
-                    col[j] = v;
-                }
-            }
-        }
-        for p in self.edges.near(k) {
-            if let Some(j) = inside(p.place.index) {
-                (alpha[j], near_t[j], known[j]) = (p.alpha, p.place.near_t, 1.0);
-                for (col, v) in colour.iter_mut().zip(p.colour) {
-                    col[j] = v;
-                }
-            }
-        }
-        if fr > 0 && hidden.iter().any(|&v| v) {
-            // The hidden part continues the visible one in colour (pull-push) and in its share
-            // of the next plane's PSF (the nearest visible pixel's), so that the blur does not
-            // change where the layer's visible pixels end.
-            let [c0, c1, c2] = &mut colour;
-            pull_push(rw, rh, &mut [c0, c1, c2], &known);
-            let visible: Vec<bool> = known.iter().map(|&v| v > 0.0).collect();
-            // Where the hidden surface is this layer's own continuation (a slope running on
-            // under nearer layers), its depth gives the share directly; allow up to one plane
-            // beyond the nearest visible pixel's share, so a distant occluder does not count.
-            // (A layer blurred by its own plane's PSF alone has no share to fill.)
-            if self.uses_next[k] {
-                let mut nearest_t = near_t.clone();
-                fill_nearest(rw, rh, &mut nearest_t, &visible);
-                let (dk, dn) = (self.diopters[k], self.diopters[k + 1]);
-                for j in 0..rw * rh {
-                    if hidden[j] {
-                        let (ry, rx) = (j / rw, j % rw);
-                        let d = self.depth[(region.y0 + ry) * w + region.x0 + rx] as f64;
-                        let own = ((d - dk) / (dn - dk)) as f32;
-                        near_t[j] = own.clamp(nearest_t[j], nearest_t[j] + 1.0);
-                    }
-                }
-            }
-            let near = dilate(rw, rh, &visible, fr);
-            for j in 0..rw * rh {
-                if hidden[j] && near[j] {
-                    alpha[j] = 1.0;
-                }
-            }
-        }
-        // Shrink to the pixels that carry opacity (the fill reaches only the hidden side).
-        let (mut sx0, mut sx1, mut sy0, mut sy1) = (rw, 0, rh, 0);
-        for (j, &a) in alpha.iter().enumerate() {
-            if a > 0.0 {
-                let (y, x) = (j / rw, j % rw);
-                (sx0, sx1, sy0, sy1) = (sx0.min(x), sx1.max(x + 1), sy0.min(y), sy1.max(y + 1));
-            }
-        }
-        if !self.crop || sx0 >= sx1 {
-            (sx0, sx1, sy0, sy1) = (0, rw, 0, rh);
-        }
-        let shrunk = Rect {
-            x0: region.x0 + sx0,
-            x1: region.x0 + sx1,
-            y0: region.y0 + sy0,
-            y1: region.y0 + sy1,
-        };
-        let sw = shrunk.width();
-        // Premultiplied colour and opacity over the shrunk rows, split into the part blurred
-        // with this plane's PSF, (1 - t), and the part blurred with the next nearer plane's,
-        // t: each field in one pass over its rows (the products are those of premultiplying,
-        // cutting and splitting in turn, in the same order, so the same bits).
-        let cut = Cut {
-            stride: rw,
-            x0: sx0,
-            width: sw,
-            rows: sy0..sy1,
-        };
-        let sources: [Option<&[f32]>; 4] = [
-            Some(&colour[0][..]),
-            Some(&colour[1][..]),
-            Some(&colour[2][..]),
-            None,
-        ];
-        let fields: Vec<Vec<f32>> = if self.uses_next[k] {
-            let far = sources.map(|c| cut.share(c, &alpha, &near_t, |t| 1.0 - t));
-            let near = sources.map(|c| cut.share(c, &alpha, &near_t, |t| t));
-            far.into_iter().chain(near).collect()
-        } else {
-            sources
-                .map(|c| cut.share(c, &alpha, &near_t, |_| 1.0))
-                .into()
-        };
-        LayerFields {
-            region: shrunk,
-            fields,
-            frame: (w, h),
-        }
-    }
-
     /// Whether layer `k` needs one kernel for all channels.
     fn mono_layer(&self, k: usize) -> bool {
         self.mono[k] && (!self.uses_next[k] || self.mono[k + 1])
