@@ -15,6 +15,7 @@ pub mod eye_file;
 pub mod image_file;
 mod image_meta;
 pub mod npy;
+mod pfm;
 mod png_write;
 pub mod psf_file;
 pub mod slopes;
