@@ -131,7 +131,7 @@ pub fn smooth_len(n: usize, even: bool) -> usize {
     m
 }
 
-/// Which algorithm [`Convolver::convolve_valid`] uses.
+/// Which convolution algorithm the layered render uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
     /// Pick by a cost model.

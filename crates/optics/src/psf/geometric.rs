@@ -231,7 +231,7 @@ impl RaySet {
     /// Centre-intensity Strehl `|mean a e^(i phi)|^2 / (mean a)^2` at vergence `v_d`
     /// (diopters) and `lambda_nm`, by quadrature over the equal-area ray samples.
     ///
-    /// Summed in fixed chunks of [`STREHL_CHUNK`] rays, in parallel, and the chunk sums added
+    /// Summed in fixed chunks of 65 536 rays (`STREHL_CHUNK`), in parallel, and the chunk sums added
     /// in order: a `sincos` per ray is the dearest step of a geometric PSF, and the fixed
     /// chunks keep the bits independent of the number of threads.
     pub fn strehl_center(&self, lambda_nm: f64, v_d: f64) -> f64 {

@@ -3,7 +3,7 @@
 //! [`Simulator::new`] checks every setting against the eye and resolves the optics once
 //! (pupil, wavelengths and their chromatic focus shifts, accommodation, plane spacing, PSF
 //! method); [`Simulator::render`] plans depth planes for a picture, takes each plane's PSF
-//! from its cache or computes it on the picture's sampling ([`psfs`] for the window policy),
+//! from its cache or computes it on the picture's sampling (its `psfs` module has the window policy),
 //! and runs the layered render ([`crate::pipeline`]). Pictures with the same sampling share
 //! planes, so the frames of a clip seen by one eye cost their PSFs once.
 
