@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 
+use crate::shared_files::save_png_whole;
+
 const W: u32 = 160;
 const H: u32 = 120;
 
@@ -30,13 +32,13 @@ fn make_scene(dir: &Path) -> (PathBuf, PathBuf) {
         image::Luma([depth_mm(x, y)])
     });
     let (p, d) = (dir.join("photo.png"), dir.join("depth.png"));
-    photo.save(&p).unwrap();
-    depth.save(&d).unwrap();
+    save_png_whole(photo, &p);
+    save_png_whole(depth, &d);
     (p, d)
 }
 
-/// The shared scene, written once: tests run in parallel, and one test rewriting the files
-/// while another reads them gave "unexpected end of file" (a flaky failure).
+/// The shared scene, written once per test process (nextest gives each test its own), each
+/// file whole ([`save_png_whole`]).
 fn scene() -> (PathBuf, PathBuf) {
     static SCENE: std::sync::OnceLock<(PathBuf, PathBuf)> = std::sync::OnceLock::new();
     SCENE

@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 
+use crate::shared_files::save_png_whole;
+
 const W: u32 = 96;
 const H: u32 = 64;
 const FRAMES: u32 = 6;
@@ -39,12 +41,8 @@ fn make_clip(dir: &Path) -> (String, String) {
         let depth = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(W, H, |x, y| {
             image::Luma([depth_mm(f, x, y)])
         });
-        photo
-            .save(dir.join(format!("in/{:04}.png", f + 1)))
-            .unwrap();
-        depth
-            .save(dir.join(format!("depth/{:04}.png", f + 1)))
-            .unwrap();
+        save_png_whole(photo, &dir.join(format!("in/{:04}.png", f + 1)));
+        save_png_whole(depth, &dir.join(format!("depth/{:04}.png", f + 1)));
     }
     (
         dir.join("in/%04d.png").display().to_string(),
@@ -52,7 +50,8 @@ fn make_clip(dir: &Path) -> (String, String) {
     )
 }
 
-/// The shared clip, written once (tests run in parallel).
+/// The shared clip, written once per test process (nextest gives each test its own), each
+/// file whole ([`save_png_whole`]).
 fn clip() -> (String, String) {
     static CLIP: std::sync::OnceLock<(String, String)> = std::sync::OnceLock::new();
     CLIP.get_or_init(|| make_clip(&Path::new(env!("CARGO_TARGET_TMPDIR")).join("video-clip")))

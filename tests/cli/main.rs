@@ -18,3 +18,4 @@ mod cli_serve;
 mod cli_simulator;
 mod cli_tonemap;
 mod cli_video;
+mod shared_files;
