@@ -15,9 +15,11 @@ use raster::DepthMap;
 use rayon::prelude::*;
 
 use crate::image_file::{
-    check_size, decode_dynamic, decode_dynamic_bytes, ImageFileError, MAX_PIXELS,
+    check_npy_header, check_size, decode_dynamic, decode_dynamic_bytes,
+    format_err as image_format_err, read_after_header, ImageFileError, MAX_PIXELS,
 };
-use crate::npy::{decode_npy, NpyArray};
+use crate::npy::{decode_npy, NpyArray, NPY_HEADER_PREFIX};
+use crate::pfm::{check_pfm_prefix, PFM_HEADER_PREFIX};
 pub use crate::pfm::{decode_pfm, encode_pfm, Pfm, PfmError};
 
 /// The unit of stored depth values.
@@ -196,10 +198,20 @@ pub fn read_depth(path: &Path, opts: &DepthOptions) -> Result<DepthRead, DepthFi
     check_scale(opts)?;
     // EXR and other images are decoded from the file, so that a large one is not held in
     // memory twice; PFM and NPY are read whole, as their decoders need.
-    let read = || std::fs::read(path).map_err(|e| io_err(path, e));
+    // Both are read whole only once their header's size has passed the checks.
     let raw = match DepthFormat::of_path(path) {
-        DepthFormat::Pfm => pfm_raw(path, &read()?)?,
-        DepthFormat::Npy => npy_raw(path, &read()?)?,
+        DepthFormat::Pfm => {
+            let bytes = read_after_header(path, PFM_HEADER_PREFIX, |prefix, len| {
+                check_pfm_prefix(prefix, len).map_err(|e| pfm_err(path, e))
+            })?;
+            pfm_raw(path, &bytes)?
+        }
+        DepthFormat::Npy => {
+            let bytes = read_after_header(path, NPY_HEADER_PREFIX, |prefix, len| {
+                check_npy_header(path, prefix, len, depth_array_size)
+            })?;
+            npy_raw(path, &bytes)?
+        }
         DepthFormat::Exr => exr_raw(path, || std::fs::File::open(path))?,
         DepthFormat::Image => image_raw(path, decode_dynamic(path)?)?,
     };
@@ -445,17 +457,30 @@ fn exr_raw<R: std::io::Read + std::io::Seek>(
     })
 }
 
+/// Width and height of a depth array: `(H, W)` or `(H, W, 1)`.
+fn depth_array_size(shape: &[usize]) -> Result<(usize, usize), String> {
+    match shape {
+        [h, w] | [h, w, 1] => Ok((*w, *h)),
+        s => Err(format!("depth array has shape {s:?}, expected (H, W)")),
+    }
+}
+
+/// A PFM error with the file named; a size refused is worded as every other image's is.
+fn pfm_err(path: &Path, e: PfmError) -> ImageFileError {
+    match e {
+        PfmError::Empty { width, height } | PfmError::TooLarge { width, height } => {
+            match check_size(path, width as u64, height as u64) {
+                Err(sized) => sized,
+                Ok(()) => image_format_err(path, e.to_string()),
+            }
+        }
+        e => image_format_err(path, e.to_string()),
+    }
+}
+
 fn npy_raw(path: &Path, bytes: &[u8]) -> Result<Raw, DepthFileError> {
     let arr: NpyArray = decode_npy(bytes).map_err(|what| format_err(path, what))?;
-    let (height, width) = match arr.shape.as_slice() {
-        [h, w] | [h, w, 1] => (*h, *w),
-        s => {
-            return Err(format_err(
-                path,
-                format!("depth array has shape {s:?}, expected (H, W)"),
-            ))
-        }
-    };
+    let (width, height) = depth_array_size(&arr.shape).map_err(|what| format_err(path, what))?;
     check_size(path, width as u64, height as u64)?;
     Ok(Raw {
         width,
@@ -466,16 +491,7 @@ fn npy_raw(path: &Path, bytes: &[u8]) -> Result<Raw, DepthFileError> {
 }
 
 fn pfm_raw(path: &Path, bytes: &[u8]) -> Result<Raw, DepthFileError> {
-    let pfm = decode_pfm(bytes).map_err(|e| match e {
-        // The same errors, with the file named, as every other image's size gives.
-        PfmError::Empty { width, height } | PfmError::TooLarge { width, height } => {
-            match check_size(path, width as u64, height as u64) {
-                Err(sized) => DepthFileError::File(sized),
-                Ok(()) => format_err(path, e.to_string()),
-            }
-        }
-        e => format_err(path, e.to_string()),
-    })?;
+    let pfm = decode_pfm(bytes).map_err(|e| pfm_err(path, e))?;
     Ok(Raw {
         width: pfm.width,
         height: pfm.height,

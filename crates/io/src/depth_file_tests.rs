@@ -196,3 +196,40 @@ fn an_8_bit_depth_png_is_refused() {
         .to_string();
     assert!(msg.contains("16-bit"), "{msg}");
 }
+
+#[test]
+fn an_npy_depth_of_20000_squared_is_refused_by_its_header_before_its_data_is_read() {
+    // The audit's file: a header asking for 20000 x 20000 float32. Its data was read whole
+    // first (a sparse 1.6 GB file: 9 s and 4.7 GB of memory) before the size was refused.
+    // Without data, the old order said the data was short; the size is now refused first.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.npy");
+    std::fs::write(&path, crate::npy::header_bytes("<f4", &[20000, 20000])).unwrap();
+    let e = read_depth(&path, &opts(DepthUnit::Meters))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("20000 x 20000, more than the"), "{e}");
+    assert!(e.contains("big.npy"), "{e}");
+    // A shape that is not a depth map is refused from the header too.
+    std::fs::write(&path, crate::npy::header_bytes("<f4", &[3, 2000, 2000])).unwrap();
+    let e = read_depth(&path, &opts(DepthUnit::Meters))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("expected (H, W)"), "{e}");
+}
+
+#[test]
+fn a_pfm_shorter_than_its_header_asks_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("short.pfm");
+    let mut bytes = encode_pfm(4, 3, &[1.0; 12]);
+    bytes.truncate(bytes.len() - 1);
+    std::fs::write(&path, &bytes).unwrap();
+    let e = read_depth(&path, &opts(DepthUnit::Meters))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("short.pfm: PFM data is 47 bytes, needs 48"),
+        "{e}"
+    );
+}

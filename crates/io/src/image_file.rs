@@ -38,7 +38,7 @@ use rayon::prelude::*;
 
 use crate::atomic::{write_bytes_atomic, WriteError};
 use crate::image_meta::{check_arcmin, read_angular};
-use crate::npy::{encode_npy_f32, parse_npy, NpyDtype};
+use crate::npy::{encode_npy_f32, npy_header, parse_npy, NpyDtype, NPY_HEADER_PREFIX};
 use crate::tonemap::DisplayMap;
 
 pub use crate::png_write::encode_png;
@@ -139,6 +139,60 @@ pub(crate) fn format_err(path: &Path, what: impl Into<String>) -> ImageFileError
     ImageFileError::Format {
         path: path.to_path_buf(),
         what: what.into(),
+    }
+}
+
+/// Reads a file whole once `check(prefix, file_len)` passes on its first `prefix_len` bytes:
+/// formats whose header gives the size (NPY, PFM) refuse a file that claims gigabytes, or is
+/// gigabytes, before they read it.
+pub(crate) fn read_after_header(
+    path: &Path,
+    prefix_len: usize,
+    check: impl FnOnce(&[u8], u64) -> Result<(), ImageFileError>,
+) -> Result<Vec<u8>, ImageFileError> {
+    use std::io::Read;
+    let io = |source| ImageFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    let mut bytes = Vec::new();
+    (&mut file)
+        .take(prefix_len as u64)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    check(&bytes, len)?;
+    // The check bounds the length, so this is what the header asked for and no more.
+    bytes.reserve_exact((len as usize).saturating_sub(bytes.len()));
+    file.read_to_end(&mut bytes).map_err(io)?;
+    Ok(bytes)
+}
+
+/// The `.npy` check of [`read_after_header`]: the header, the array's layout (`size_of`
+/// gives `(width, height)` or says what is wrong with the shape), the picture's size against
+/// [`MAX_PIXELS`], then the file's length.
+pub(crate) fn check_npy_header(
+    path: &Path,
+    prefix: &[u8],
+    len: u64,
+    size_of: impl Fn(&[usize]) -> Result<(usize, usize), String>,
+) -> Result<(), ImageFileError> {
+    let header = npy_header(prefix).map_err(|what| format_err(path, what))?;
+    let (w, h) = size_of(header.shape()).map_err(|what| format_err(path, what))?;
+    check_size(path, w as u64, h as u64)?;
+    header
+        .check_file_len(len)
+        .map_err(|what| format_err(path, what))
+}
+
+/// Width and height of an image array: `(H, W)` or `(H, W, 3)`.
+fn image_array_size(shape: &[usize]) -> Result<(usize, usize), String> {
+    match shape {
+        [h, w] | [h, w, 3] => Ok((*w, *h)),
+        s => Err(format!(
+            "image array has shape {s:?}, expected (H, W, 3) or (H, W)"
+        )),
     }
 }
 
@@ -412,21 +466,12 @@ pub(crate) fn srgb_decode_table(max_code: u32) -> Vec<f32> {
 }
 
 fn read_npy_image(path: &Path) -> Result<DecodedImage, ImageFileError> {
-    let bytes = std::fs::read(path).map_err(|source| ImageFileError::Io {
-        path: path.to_path_buf(),
-        source,
+    let bytes = read_after_header(path, NPY_HEADER_PREFIX, |prefix, len| {
+        check_npy_header(path, prefix, len, image_array_size)
     })?;
     let arr = parse_npy(&bytes).map_err(|what| format_err(path, what))?;
-    let (height, width, nc) = match arr.shape.as_slice() {
-        [h, w] => (*h, *w, 1),
-        [h, w, 3] => (*h, *w, 3),
-        s => {
-            return Err(format_err(
-                path,
-                format!("image array has shape {s:?}, expected (H, W, 3) or (H, W)"),
-            ))
-        }
-    };
+    let (width, height) = image_array_size(&arr.shape).map_err(|what| format_err(path, what))?;
+    let nc = if arr.shape.len() == 3 { 3 } else { 1 };
     let layout = ArrayLayout {
         height,
         width,

@@ -474,3 +474,17 @@ fn npy_shape_whose_product_overflows_is_refused() {
     let msg = read_image(&p).unwrap_err().to_string();
     assert!(msg.contains("exceeds the limit"), "{msg}");
 }
+
+#[test]
+fn an_npy_image_of_12000_squared_is_refused_by_its_header_before_its_data_is_read() {
+    // The audit's 12000 x 12000 x 3 float32 file peaked at 1.7 GB before it was refused (see
+    // the depth map's test of the same kind): the size is checked before the data is read.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.npy");
+    std::fs::write(&path, crate::npy::header_bytes("<f4", &[12000, 12000, 3])).unwrap();
+    let e = read_image(&path).unwrap_err().to_string();
+    assert!(e.contains("12000 x 12000, more than the"), "{e}");
+    std::fs::write(&path, crate::npy::header_bytes("<f4", &[3, 64, 64])).unwrap();
+    let e = read_image(&path).unwrap_err().to_string();
+    assert!(e.contains("expected (H, W, 3) or (H, W)"), "{e}");
+}

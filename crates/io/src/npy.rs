@@ -128,8 +128,24 @@ impl NpyView<'_> {
     }
 }
 
-/// Checks the header of a `.npy` file and that its data is the size the header says.
-pub fn parse_npy(bytes: &[u8]) -> Result<NpyView<'_>, String> {
+/// A `.npy` header, checked: what the data must be.
+struct Header {
+    shape: Vec<usize>,
+    dtype: NpyDtype,
+    fortran: bool,
+    big_endian: bool,
+    /// Where the data starts.
+    data_start: usize,
+    /// Bytes of data the shape needs.
+    data_len: usize,
+}
+
+/// Bytes of a file that are enough to hold any header [`parse_npy`] accepts: the magic,
+/// the version, the longest length field and [`MAX_HEADER_BYTES`] of header text.
+pub const NPY_HEADER_PREFIX: usize = MAGIC.len() + 6 + MAX_HEADER_BYTES;
+
+/// Parses the header at the start of `bytes` (the data need not follow).
+fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     if bytes.len() < MAGIC.len() + 4 || &bytes[..MAGIC.len()] != MAGIC {
         return Err("not a .npy file (missing the \\x93NUMPY magic)".into());
     }
@@ -150,7 +166,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyView<'_>, String> {
     }
     let header = std::str::from_utf8(&bytes[header_start..header_start + header_len])
         .map_err(|_| "header is not text".to_string())?;
-    let (element, big_endian) = parse_descr(header)?;
+    let (dtype, big_endian) = parse_descr(header)?;
     let fortran = parse_fortran(header)?;
     let shape = parse_shape(header)?;
     let count = shape
@@ -158,20 +174,66 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyView<'_>, String> {
         .try_fold(1usize, |a, &d| a.checked_mul(d))
         .filter(|&n| n <= MAX_ELEMENTS)
         .ok_or_else(|| format!("shape {shape:?} exceeds the limit of {MAX_ELEMENTS} elements"))?;
-    let body = &bytes[header_start + header_len..];
-    let need = count * element.size();
-    if body.len() != need {
-        return Err(format!(
-            "shape {shape:?} of {} needs {need} data bytes, file has {}",
-            descr_name(element),
-            body.len()
-        ));
-    }
-    Ok(NpyView {
+    Ok(Header {
+        data_len: count * dtype.size(),
         shape,
-        dtype: element,
+        dtype,
         fortran,
         big_endian,
+        data_start: header_start + header_len,
+    })
+}
+
+impl Header {
+    /// The error for a file whose data is `have` bytes, unless that is what the shape needs.
+    fn check_data_len(&self, have: u64) -> Result<(), String> {
+        if have == self.data_len as u64 {
+            return Ok(());
+        }
+        Err(format!(
+            "shape {:?} of {} needs {} data bytes, file has {have}",
+            self.shape,
+            descr_name(self.dtype),
+            self.data_len,
+        ))
+    }
+}
+
+/// The header of a `.npy` file read from its first bytes `prefix` (at least
+/// [`NPY_HEADER_PREFIX`] of them, or the whole file): its shape, and a check of the file's
+/// length against it. A reader refuses a file by its shape and length before it reads the
+/// data (a header may claim gigabytes, and a file may hold them).
+pub fn npy_header(prefix: &[u8]) -> Result<NpyHeader, String> {
+    parse_header(prefix).map(NpyHeader)
+}
+
+/// A checked `.npy` header ([`npy_header`]).
+pub struct NpyHeader(Header);
+
+impl NpyHeader {
+    /// Dimensions, outermost first.
+    pub fn shape(&self) -> &[usize] {
+        &self.0.shape
+    }
+
+    /// The error for a file of `file_len` bytes, unless that is the header's size with the
+    /// data its shape needs.
+    pub fn check_file_len(&self, file_len: u64) -> Result<(), String> {
+        self.0
+            .check_data_len(file_len.saturating_sub(self.0.data_start as u64))
+    }
+}
+
+/// Checks the header of a `.npy` file and that its data is the size the header says.
+pub fn parse_npy(bytes: &[u8]) -> Result<NpyView<'_>, String> {
+    let header = parse_header(bytes)?;
+    let body = &bytes[header.data_start..];
+    header.check_data_len(body.len() as u64)?;
+    Ok(NpyView {
+        shape: header.shape,
+        dtype: header.dtype,
+        fortran: header.fortran,
+        big_endian: header.big_endian,
         body,
     })
 }
@@ -317,7 +379,7 @@ fn fortran_to_c(data: &[f64], shape: &[usize]) -> Vec<f64> {
     out
 }
 
-fn header_bytes(descr: &str, shape: &[usize]) -> Vec<u8> {
+pub(crate) fn header_bytes(descr: &str, shape: &[usize]) -> Vec<u8> {
     let dims = match shape {
         [one] => format!("{one},"),
         _ => shape

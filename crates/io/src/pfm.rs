@@ -69,10 +69,24 @@ pub enum PfmError {
     },
 }
 
-/// Decodes a portable float map: `Pf` (grey) or `PF` (colour), width and height, a scale
-/// whose sign gives the byte order (negative: little-endian), one whitespace character, then
-/// rows from the bottom up. The size is checked against [`MAX_PIXELS`] before any allocation.
-pub fn decode_pfm(bytes: &[u8]) -> Result<Pfm, PfmError> {
+/// Bytes of a file that hold any real PFM header: a magic, two sizes and a scale take a few
+/// dozen; a header longer than this is refused as ending too soon.
+pub const PFM_HEADER_PREFIX: usize = 4096;
+
+/// A checked PFM header.
+struct Header {
+    width: usize,
+    height: usize,
+    channels: usize,
+    little: bool,
+    /// Where the samples start.
+    data_start: usize,
+    /// Bytes of samples the size needs.
+    data_len: usize,
+}
+
+/// Parses and checks the header at the start of `bytes` (the samples need not follow).
+fn parse_header(bytes: &[u8]) -> Result<Header, PfmError> {
     let mut pos = 0;
     let token = |pos: &mut usize| -> Option<String> {
         while *pos < bytes.len() && bytes[*pos].is_ascii_whitespace() {
@@ -110,17 +124,52 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<Pfm, PfmError> {
         .checked_mul(height)
         .filter(|&n| n as u64 <= MAX_PIXELS)
         .ok_or(PfmError::TooLarge { width, height })?;
-    pos += 1; // the single whitespace character that ends the header
-    let need = pixels * channels * PFM_SAMPLE_BYTES;
-    let data = pos
-        .checked_add(need)
-        .and_then(|end| bytes.get(pos..end))
+    Ok(Header {
+        width,
+        height,
+        channels,
+        little: scale < 0.0,
+        // After the single whitespace character that ends the header.
+        data_start: pos + 1,
+        data_len: pixels * channels * PFM_SAMPLE_BYTES,
+    })
+}
+
+/// Checks the header at the start of a PFM file of `file_len` bytes (`prefix`: at least
+/// [`PFM_HEADER_PREFIX`] of its bytes, or all of them), and that the file holds the samples
+/// the header asks for, so that a reader can refuse it before reading it.
+pub fn check_pfm_prefix(prefix: &[u8], file_len: u64) -> Result<(), PfmError> {
+    let h = parse_header(prefix)?;
+    let have = file_len.saturating_sub(h.data_start as u64);
+    if have < h.data_len as u64 {
+        return Err(PfmError::Truncated {
+            have: have as usize,
+            need: h.data_len,
+        });
+    }
+    Ok(())
+}
+
+/// Decodes a portable float map: `Pf` (grey) or `PF` (colour), width and height, a scale
+/// whose sign gives the byte order (negative: little-endian), one whitespace character, then
+/// rows from the bottom up. The size is checked against [`MAX_PIXELS`] before any allocation.
+pub fn decode_pfm(bytes: &[u8]) -> Result<Pfm, PfmError> {
+    let Header {
+        width,
+        height,
+        channels,
+        little,
+        data_start,
+        data_len,
+    } = parse_header(bytes)?;
+    let data = data_start
+        .checked_add(data_len)
+        .and_then(|end| bytes.get(data_start..end))
         .ok_or(PfmError::Truncated {
-            have: bytes.len().saturating_sub(pos),
-            need,
+            have: bytes.len().saturating_sub(data_start),
+            need: data_len,
         })?;
-    let little = scale < 0.0;
-    let mut values = vec![0.0; pixels];
+    let mut values = vec![0.0; width * height];
     for (i, chunk) in data.chunks_exact(PFM_SAMPLE_BYTES * channels).enumerate() {
         let b = [chunk[0], chunk[1], chunk[2], chunk[3]];
         let v = if little {
