@@ -38,6 +38,7 @@ use rayon::prelude::*;
 
 use crate::atomic::{write_bytes_atomic, WriteError};
 use crate::image_meta::{check_arcmin, read_angular};
+use crate::jpeg_end::jpeg_truncated;
 use crate::npy::{encode_npy_f32, npy_header, parse_npy, NpyDtype, NPY_HEADER_PREFIX};
 use crate::tonemap::DisplayMap;
 
@@ -242,7 +243,8 @@ pub(crate) fn decode_dynamic_bytes(
 }
 
 /// Decodes what `open` gives, opened twice: once for the size, checked before any pixel is
-/// decoded, and once for the pixels.
+/// decoded, and once for the pixels (a JPEG once more before them, to refuse a truncated
+/// file, which its decoder would fill with grey: see the `jpeg_end` module).
 fn decode_with<R: std::io::BufRead + std::io::Seek>(
     path: &Path,
     open: impl Fn() -> std::io::Result<image::ImageReader<R>>,
@@ -258,6 +260,22 @@ fn decode_with<R: std::io::BufRead + std::io::Seek>(
         .map_err(|e| format_err(path, e.to_string()))?;
     check_size(path, w as u64, h as u64)?;
     let mut reader = open()?;
+    if reader.format() == Some(image::ImageFormat::Jpeg) {
+        let mut bytes = Vec::new();
+        open()?
+            .into_inner()
+            .read_to_end(&mut bytes)
+            .map_err(|source| ImageFileError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        if let Some(where_) = jpeg_truncated(&bytes) {
+            return Err(format_err(
+                path,
+                format!("the JPEG {where_} before its end-of-image marker: the file is truncated"),
+            ));
+        }
+    }
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_DECODE_BYTES);
     reader.limits(limits);

@@ -488,3 +488,23 @@ fn an_npy_image_of_12000_squared_is_refused_by_its_header_before_its_data_is_rea
     let e = read_image(&path).unwrap_err().to_string();
     assert!(e.contains("expected (H, W, 3) or (H, W)"), "{e}");
 }
+
+#[test]
+fn a_truncated_jpeg_is_refused_not_filled_with_grey() {
+    // The audit's half of a real photo rendered with exit 0, its lower part flat grey.
+    let dir = tempfile::tempdir().unwrap();
+    // Large and busy enough that its half ends inside the picture's data, past the tables.
+    let img = image::RgbImage::from_fn(256, 192, |x, y| {
+        image::Rgb([((x * 7) ^ (y * 3)) as u8, (y * 5) as u8, (x * y) as u8])
+    });
+    let mut bytes = Vec::new();
+    image::DynamicImage::ImageRgb8(img)
+        .write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Jpeg)
+        .unwrap();
+    let path = dir.path().join("half.jpg");
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let e = read_image(&path).unwrap_err().to_string();
+    assert!(e.contains("half.jpg") && e.contains("truncated"), "{e}");
+    std::fs::write(&path, &bytes).unwrap();
+    assert!(read_image(&path).is_ok());
+}

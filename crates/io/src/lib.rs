@@ -14,6 +14,7 @@ pub mod eye_csv;
 pub mod eye_file;
 pub mod image_file;
 mod image_meta;
+mod jpeg_end;
 pub mod npy;
 mod pfm;
 mod png_write;
