@@ -381,6 +381,10 @@ pub struct DepthReading {
 impl DepthReading {
     /// The reading that the flags give.
     pub fn new(unit_text: &str, scale: f64, fill_holes: bool, quiet: bool) -> Result<Self> {
+        // Checked with the other flags, before any file is read.
+        if !(scale.is_finite() && scale > 0.0) {
+            bail!("--depth-scale {scale}: must be a positive, finite factor");
+        }
         Ok(DepthReading {
             unit_text: unit_text.to_string(),
             unit: unit_text.parse().map_err(anyhow::Error::msg)?,

@@ -321,3 +321,38 @@ fn near_focus_planes_keep_the_wave_method() {
         serde_json::from_slice(&std::fs::read(out_dir.path().join("seen.json")).unwrap()).unwrap();
     assert_eq!(json["eyes"][0]["method"], "wave");
 }
+
+#[test]
+fn a_depth_scale_of_minus_1_names_the_flag_before_the_picture_is_read() {
+    // The audit's case: the scale was refused only by the depth reader, after the picture was
+    // decoded, and without naming the flag. Files that do not exist show that none is read.
+    let dir = tempfile::tempdir().unwrap();
+    let (photo, depth) = (dir.path().join("none.png"), dir.path().join("none.npy"));
+    for scale in ["-1", "0", "nan", "inf"] {
+        let out = vsi()
+            .args([
+                "render",
+                "normal",
+                "--fov-deg",
+                "40",
+                "--depth-scale",
+                scale,
+            ])
+            .arg("--image")
+            .arg(&photo)
+            .arg("--depth")
+            .arg(&depth)
+            .arg("-o")
+            .arg(dir.path().join("x.png"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{scale}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.to_lowercase()
+                .contains(&format!("--depth-scale {scale}")),
+            "{err}"
+        );
+        assert!(files_in(dir.path()).is_empty());
+    }
+}
