@@ -142,6 +142,21 @@ pub fn chart_image(chart: &chart::Chart) -> Result<(render::LinearImage, render:
     Ok((image, depth))
 }
 
+/// The flags that set the chart's sampling, as typed, for errors.
+fn angular_flags(args: &ChartArgs) -> String {
+    match (
+        args.arcmin_per_px,
+        args.fov_deg,
+        args.display_ppi,
+        args.viewing_distance_m,
+    ) {
+        (Some(a), ..) => format!("--arcmin-per-px {a}"),
+        (_, Some(f), ..) => format!("--fov-deg {f}"),
+        (_, _, Some(p), Some(v)) => format!("--display-ppi {p} with --viewing-distance-m {v}"),
+        _ => format!("the default {DEFAULT_ARCMIN_PER_PX} arcmin per pixel"),
+    }
+}
+
 /// Runs `vsi chart`.
 pub fn run(args: &ChartArgs) -> Result<()> {
     let spec = spec(args)?;
@@ -177,7 +192,14 @@ pub fn run(args: &ChartArgs) -> Result<()> {
             optics::psf::Method::Auto,
         )?),
     };
-    let chart = chart::draw(&spec)?;
+    let chart = chart::draw(&spec).map_err(|e| match e {
+        // Too large or too narrow at the sampling the angular flags give: say which.
+        chart::layout::ChartError::TooLarge { .. }
+        | chart::layout::ChartError::TooNarrow { .. } => {
+            anyhow::anyhow!("{}: {e}", angular_flags(args))
+        }
+        e => e.into(),
+    })?;
     let (w, h) = (chart.width(), chart.height());
     let summary = format!(
         "{} chart: {w} x {h} px at {:.4} arcmin/px ({:.2} deg wide), {} lines, at {} m",

@@ -209,7 +209,13 @@ pub fn run(a: PsfArgs) -> anyhow::Result<()> {
     let size = super::count("--size", a.size, optics::psf::options::MAX_SIZE)?;
     let rays = super::count("--rays", a.rays, optics::psf::options::MAX_RAYS)?;
     let eye = a.eye_source.resolve(&a.eye)?;
-    let grid = Grid::new(size, a.arcmin_per_px)?;
+    let grid = Grid::new(size, a.arcmin_per_px).map_err(|e| match e {
+        optics::psf::ComputeError::BadSize(n) => anyhow::anyhow!("--size {n}: {e}"),
+        optics::psf::ComputeError::OutOfRange { field, .. } => {
+            anyhow::anyhow!("--{}: {e}", field.replace('_', "-"))
+        }
+        e => e.into(),
+    })?;
     let opts = PsfOptions {
         method: match a.method {
             MethodArg::Wave => Method::Wave,

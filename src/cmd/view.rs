@@ -93,6 +93,24 @@ impl AngularArgs {
     }
 }
 
+/// An angular size as the flags that give it spell it, for errors.
+fn flag_words(a: &AngularSize) -> String {
+    match *a {
+        AngularSize::ArcminPerPx(v) => format!("--arcmin-per-px {v}"),
+        AngularSize::FovDeg(v) => format!("--fov-deg {v}"),
+        AngularSize::FocalPx(v) => format!("--focal-px {v}"),
+        AngularSize::FocalMm {
+            focal_mm,
+            sensor_mm,
+        } => format!("--focal-mm {focal_mm} with --sensor-mm {sensor_mm}"),
+        AngularSize::Focal35mm(v) => format!("a 35 mm equivalent focal length of {v} mm"),
+        AngularSize::Display {
+            ppi,
+            viewing_distance_m,
+        } => format!("--display-ppi {ppi} with --viewing-distance-m {viewing_distance_m}"),
+    }
+}
+
 /// The arcmin per pixel of a `w x h` picture from `path`: the flag's angular size, else the
 /// one the file records; refused beyond what vsi renders. A file that records another size
 /// than the flag gets a warning (unless `quiet`).
@@ -114,8 +132,8 @@ pub fn picture_arcmin(
         .arcmin_per_px(w, h)
         .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let given = match flag {
-        Some(_) => "the angular flag given",
-        None => "the angular size the file records",
+        Some(a) => flag_words(&a),
+        None => "the angular size the file records".to_string(),
     };
     if arcmin > MAX_ARCMIN_PER_PX {
         bail!(

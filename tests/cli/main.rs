@@ -8,6 +8,7 @@ mod cli_correct;
 mod cli_eye;
 mod cli_eye_csv;
 mod cli_files;
+mod cli_messages;
 mod cli_night;
 mod cli_psf;
 mod cli_python;

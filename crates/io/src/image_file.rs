@@ -255,9 +255,15 @@ fn decode_with<R: std::io::BufRead + std::io::Seek>(
             source,
         })
     };
-    let (w, h) = open()?
-        .into_dimensions()
-        .map_err(|e| format_err(path, e.to_string()))?;
+    let (w, h) = open()?.into_dimensions().map_err(|e| match e {
+        // A header so large that the decoder's own allocation cap refuses it before it says
+        // the size (a PNG of 4294967295 x 4294967295): "Memory limit exceeded" alone.
+        image::ImageError::Limits(_) => format_err(
+            path,
+            format!("its header asks for a picture too large to open ({e}); vsi accepts at most {MAX_PIXELS} pixels"),
+        ),
+        e => format_err(path, e.to_string()),
+    })?;
     check_size(path, w as u64, h as u64)?;
     let mut reader = open()?;
     if reader.format() == Some(image::ImageFormat::Jpeg) {

@@ -84,7 +84,7 @@ impl AngularSize {
                     Err(AngularError {
                         field: "fov_deg",
                         value: fov,
-                        expected: "must be between 0 and 180 degrees",
+                        expected: "must be more than 0 and less than 180 degrees",
                     })
                 }
             }
