@@ -50,7 +50,7 @@ impl Files {
 
     /// A file the command will write, named by `what` (`-o seen.png`) in messages: refused
     /// (bad input, exit 2) when it is an input or another output, when its folder does not
-    /// exist, or when it is a folder.
+    /// exist or cannot be written in, or when it is a folder.
     pub fn output(&mut self, what: &str, path: &Path) -> Result<&mut Files> {
         let shown = format!("{what} {}", path.display());
         let id = identity(path);
@@ -68,6 +68,10 @@ impl Files {
         };
         if !folder.is_dir() {
             bail!("{shown}: folder {} does not exist", folder.display());
+        }
+        // Found at once, not after a render of minutes (or a clip of hours).
+        if let Err(e) = vsi_io::atomic::check_writable(path) {
+            bail!("{shown}: cannot write in folder {}: {e}", folder.display());
         }
         self.outputs.push((id, shown));
         Ok(self)

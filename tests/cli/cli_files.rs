@@ -371,3 +371,32 @@ fn every_eye_of_a_comparison_is_checked_before_the_first_renders() {
     );
     assert_eq!(names(d), ["img.png", "subject.json"]);
 }
+
+#[test]
+fn an_output_folder_that_cannot_be_written_is_refused_before_the_render() {
+    // The audit's read-only folder was found only after the whole render, by the sidecar's
+    // write (exit 1). /proc takes no new files even for root, who may write in a folder of
+    // mode 555.
+    let dir = folder();
+    let err = refused(
+        dir.path(),
+        &[
+            "render",
+            "normal",
+            "--image",
+            "img.png",
+            "--fov-deg",
+            "10",
+            "--distance-m",
+            "2",
+            "-o",
+            "/proc/seen.png",
+        ],
+    );
+    assert!(
+        err.contains("-o /proc/seen.png: cannot write in folder /proc"),
+        "{err}"
+    );
+    assert!(!err.contains("render:"), "it rendered first: {err}");
+    assert_eq!(names(dir.path()), ["img.png", "subject.json"]);
+}

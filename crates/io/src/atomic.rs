@@ -67,6 +67,14 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// Whether [`write_atomic`] could write `path`: its temporary file is created and removed,
+/// so that a folder the user may not write in is found before the work, not after it.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    let tmp = temp_path(path);
+    File::create(&tmp)?;
+    fs::remove_file(&tmp)
+}
+
 /// The process id in a temporary file's name `.NAME.PID.tmp`, if it is one.
 fn temp_owner(file_name: &str) -> Option<u32> {
     let rest = file_name.strip_prefix('.')?.strip_suffix(".tmp")?;
