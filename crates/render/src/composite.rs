@@ -38,7 +38,21 @@ impl Accumulator {
 
     /// Puts a layer over the composite inside `region` (within the frame): `colour[c]` is
     /// premultiplied, `coverage[c]` its opacity, both `region.width() x region.height()`.
+    #[cfg(test)]
     pub fn over(&mut self, region: Rect, colour: [&[f32]; 3], coverage: [&[f32]; 3]) {
+        self.over_where(region, colour, coverage, None)
+    }
+
+    /// [`Accumulator::over`] where the layer hides what is behind it only in proportion to
+    /// `occludes` (full-frame, 0 to 1; `None`: everywhere): where it is 0 the layer's light
+    /// adds to the composite's (a continuous surface, whose layers do not hide each other).
+    pub fn over_where(
+        &mut self,
+        region: Rect,
+        colour: [&[f32]; 3],
+        coverage: [&[f32]; 3],
+        occludes: Option<&[f32]>,
+    ) {
         let (rw, w) = (region.width(), self.width);
         let fresh = &self.fresh[region.y0..region.y1];
         for c in 0..3 {
@@ -57,8 +71,9 @@ impl Accumulator {
                 let src_a = &coverage[c][ry * rw..][..rw];
                 let dc = &mut dc[region.x0..region.x1];
                 let da = &mut da[region.x0..region.x1];
+                let occ = occludes.map(|o| &o[(region.y0 + ry) * w + region.x0..][..rw]);
                 for x in 0..rw {
-                    let keep = 1.0 - src_a[x];
+                    let keep = 1.0 - src_a[x] * occ.map_or(1.0, |o| o[x]);
                     dc[x] = src_c[x] + keep * dc[x];
                     da[x] = src_a[x] + keep * da[x];
                 }

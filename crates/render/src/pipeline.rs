@@ -98,6 +98,13 @@ pub struct RenderSettings {
     /// Off, every layer is convolved over the whole frame: the straightforward method that
     /// benchmarks compare against.
     pub crop: bool,
+    /// Let the layers of a continuous surface add instead of hiding each other (default
+    /// true): a layer hides what is behind it, and the hidden part behind it is filled, only
+    /// near an occluding edge (a jump of at least [`RenderSettings::edge_jump_d`], sharp or
+    /// graded over up to 16 pixels as in a depth map from stereo or a depth estimator, between
+    /// flatter surfaces; `matte::occluding_zone`). Off, every layer is put "over" the ones
+    /// behind it everywhere, and a sloping surface shows a line at each plane boundary.
+    pub slopes_add: bool,
 }
 
 impl RenderSettings {
@@ -125,6 +132,7 @@ impl Default for RenderSettings {
             matte_edges: true,
             edge_jump_d: DEFAULT_EDGE_JUMP_D,
             crop: true,
+            slopes_add: true,
         }
     }
 }
@@ -180,6 +188,8 @@ struct Context<'a> {
     depth: &'a [f32],
     /// The split pixels of occluding edges.
     edges: EdgeSplit,
+    /// How much each pixel hides of what is behind it (full frame; `None`: all of it).
+    occludes: Option<Vec<f32>>,
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.
@@ -286,7 +296,7 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
     // Fill radius: this plane's kernel radius plus the largest radius of the nearer planes
     // whose layers come within reach of this one (a near object elsewhere in the frame cannot
     // uncover this layer).
-    let fill_radius = (0..planes.len())
+    let fill_radius: Vec<usize> = (0..planes.len())
         .map(|k| {
             let Some(bk) = boxes[k].filter(|_| settings.fill_hidden) else {
                 return 0;
@@ -307,6 +317,10 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
             radius[k] + nearer
         })
         .collect();
+    let occludes = (settings.slopes_add && planes.len() > 1).then(|| {
+        let reach: usize = fill_radius.iter().copied().max().unwrap_or(0);
+        crate::matte::occluding_zone(w, h, depth.diopters(), settings.edge_jump_d as f32, reach)
+    });
     let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
     // Each channel on its own: a colour PSF's channels differ in focus (the chromatic eye), so
     // the channel far from focus may be reduced while the sharp one is not (used only with
@@ -338,6 +352,7 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         uses_next,
         depth: depth.diopters(),
         edges,
+        occludes,
     };
 
     let todo: Vec<usize> = (0..planes.len())
@@ -356,10 +371,11 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         }
         let blurred: Vec<Blurred> = chunk.par_iter().map(|&k| ctx.blur_layer(k)).collect();
         for b in blurred {
-            acc.over(
+            acc.over_where(
                 b.region,
                 [&b.colour[0], &b.colour[1], &b.colour[2]],
                 [&b.coverage[0], &b.coverage[1], &b.coverage[2]],
+                ctx.occludes.as_deref(),
             );
             stats.push(b.stats);
             done += 1;

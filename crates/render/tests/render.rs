@@ -110,7 +110,10 @@ fn tilted_uniform_plane_has_no_seams() {
         assert!(dev < 0.005, "{dev}");
         // Before normalisation the coverage wobbles where neighbouring planes' PSFs differ
         // most (near focus, sub-pixel disks against 3-pixel ones); normalisation removes it.
-        assert!(lo > 0.965 && hi < 1.01, "{lo} {hi}");
+        // The plane's layers add (no occluding edge), so the wobble goes both ways (measured
+        // 0.960..1.032, 0.972..1.042 in colour; 0.965..1.01 when each layer was put "over" the
+        // ones behind it).
+        assert!(lo > 0.95 && hi < 1.05, "{lo} {hi}");
     }
 }
 

@@ -134,7 +134,11 @@ impl Context<'_> {
             let near = dilate(rw, rh, &visible, fr);
             for j in 0..rw * rh {
                 if hidden[j] && near[j] {
-                    alpha[j] = 1.0;
+                    // Opaque behind an occluder; nothing under a continuous surface's nearer
+                    // layers, whose light adds to this one's.
+                    alpha[j] = self.occludes.as_ref().map_or(1.0, |o| {
+                        o[(region.y0 + j / rw) * w + region.x0 + j % rw]
+                    });
                 }
             }
         }
