@@ -8,7 +8,8 @@
 # Builds BASE_REV (release) in a git worktree under target/compare-base with its own target
 # folder, and the working tree as usual. Writes the ground-plane scene of docs/benchmarks.md
 # (1920 x 1080, 1.25 arcmin per pixel, depth in diopters); with --photo also the 4000 x 3000
-# version of it as an sRGB JPEG (0.6 arcmin per pixel; needs python3 with numpy and Pillow).
+# version of it as an sRGB JPEG (0.6 arcmin per pixel). Its Python (numpy, Pillow) is
+# target/bench-venv, made by bench/venv.sh.
 # For each run, eye and mode it renders with the base and then with the working tree and
 # prints one table row each: wall time and peak memory of the process (GNU time), the
 # sidecar's seconds_psf and seconds_render and the PSFs computed, and whether the two PNGs
@@ -65,6 +66,8 @@ fi
 (cd "$BASE_DIR/src" && CARGO_TARGET_DIR=$BASE_DIR/target cargo build --release --quiet --bin vsi)
 (cd "$ROOT" && cargo build --release --quiet --bin vsi \
     && cargo build --release --quiet -p vsi-render --example render_figures)
+# shellcheck source=bench/venv.sh
+. "$ROOT/bench/venv.sh"
 OLD=$BASE_DIR/target/release/vsi
 NEW=$TARGET/release/vsi
 
@@ -72,7 +75,7 @@ mkdir -p "$OUT/hd" "$OUT/photo"
 "$TARGET/release/examples/render_figures" write 1920 1080 "$OUT/hd" >/dev/null
 if [ "$PHOTO" = 1 ]; then
     "$TARGET/release/examples/render_figures" write 4000 3000 "$OUT/photo" >/dev/null
-    python3 - "$OUT/photo" <<'PY'
+    "$PY" - "$OUT/photo" <<'PY'
 import sys
 import numpy as np
 from PIL import Image
@@ -98,21 +101,18 @@ render() {
     echo "$out"
 }
 row() {
-    python3 - "$@" <<'PY'
+    "$PY" - "$@" <<'PY'
 import json, sys
 out, tag, label, other = sys.argv[1:]
 wall, kb = open(out + ".time").read().split()
 e = json.load(open(out + ".json"))["eyes"][0]
 same = ""
 if other:
-    try:
-        import numpy as np
-        from PIL import Image
-        a = np.asarray(Image.open(other + ".png"))
-        b = np.asarray(Image.open(out + ".png"))
-        same = "same pixels" if a.shape == b.shape and (a == b).all() else "pixels differ"
-    except ImportError:
-        same = "(no numpy/Pillow to compare)"
+    import numpy as np
+    from PIL import Image
+    a = np.asarray(Image.open(other + ".png"))
+    b = np.asarray(Image.open(out + ".png"))
+    same = "same pixels" if a.shape == b.shape and (a == b).all() else "pixels differ"
 print(f"| {label} | {tag} | {float(wall):.2f} s | {e['seconds_psf']:.2f} s | "
       f"{e['seconds_render']:.2f} s | {e['psfs_computed']} | {int(kb) / 1024:.0f} MB | {same} |")
 PY

@@ -16,7 +16,6 @@ set -euo pipefail
 
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 TARGET=${CARGO_TARGET_DIR:-$ROOT/target}
-VENV=$ROOT/target/bench-venv
 VSI=$TARGET/release/vsi
 FIGURES=$TARGET/release/examples/render_figures
 
@@ -51,15 +50,9 @@ echo "== building vsi and the scene writer (release)"
 (cd "$ROOT" && cargo build --release --quiet --bin vsi \
     && cargo build --release --quiet -p vsi-render --example render_figures)
 
+# shellcheck source=bench/venv.sh
+. "$ROOT/bench/venv.sh"
 echo "== python: $VENV"
-# Reinstall only when requirements.txt changed since the last install.
-STAMP=$VENV/.requirements.txt
-if ! cmp -s "$ROOT/bench/requirements.txt" "$STAMP"; then
-    python3 -m venv "$VENV"
-    "$VENV/bin/pip" install --quiet -r "$ROOT/bench/requirements.txt"
-    cp "$ROOT/bench/requirements.txt" "$STAMP"
-fi
-PY=$VENV/bin/python
 
 mkdir -p "$OUT"
 SCENE=$OUT/scene-$SIZE
