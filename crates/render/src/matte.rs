@@ -290,7 +290,13 @@ const ZONE_SPANS: [usize; 8] = [1, 2, 3, 4, 6, 8, 12, 16];
 /// span seeds no more than at a narrow one. The seeds are dilated by `reach` (the farthest a
 /// hidden part is filled) and the border smoothed over `reach / 2`, so the weight falls from
 /// 1 to 0 between `reach + 2` and `2 reach + 2` pixels from the nearest seed.
-pub(crate) fn occluding_zone(w: usize, h: usize, d: &[f32], min_jump_d: f32, reach: usize) -> Vec<f32> {
+pub(crate) fn occluding_zone(
+    w: usize,
+    h: usize,
+    d: &[f32],
+    min_jump_d: f32,
+    reach: usize,
+) -> Vec<f32> {
     occluding_zone_spans(w, h, d, min_jump_d, reach, &ZONE_SPANS)
 }
 
@@ -340,7 +346,12 @@ fn occluding_zone_spans(
                 .flat_map_iter(|y| {
                     (y * w..y * w + w - s).filter(move |&i| {
                         let x = i - y * w;
-                        test(i, i + s, (x >= s).then(|| i - s), (x + 2 * s < w).then(|| i + 2 * s))
+                        test(
+                            i,
+                            i + s,
+                            (x >= s).then(|| i - s),
+                            (x + 2 * s < w).then(|| i + 2 * s),
+                        )
                     })
                 })
                 .collect();
@@ -354,7 +365,12 @@ fn occluding_zone_spans(
                 .into_par_iter()
                 .flat_map_iter(|y| {
                     (y * w..y * w + w).filter(move |&i| {
-                        test(i, i + sw, (y >= s).then(|| i - sw), (y + 2 * s < h).then(|| i + 2 * sw))
+                        test(
+                            i,
+                            i + sw,
+                            (y >= s).then(|| i - sw),
+                            (y + 2 * s < h).then(|| i + 2 * sw),
+                        )
                     })
                 })
                 .collect();
@@ -612,7 +628,9 @@ mod tests {
     #[test]
     fn a_sharp_edge_seeds_no_wider_zone_than_its_narrow_spans_do() {
         let (w, h) = (120, 6);
-        let d: Vec<f32> = (0..w * h).map(|i| if i % w >= 60 { 2.0 } else { 0.5 }).collect();
+        let d: Vec<f32> = (0..w * h)
+            .map(|i| if i % w >= 60 { 2.0 } else { 0.5 })
+            .collect();
         let narrow = occluding_zone_spans(w, h, &d, 0.1, 4, &[1, 2, 3]);
         assert_eq!(occluding_zone(w, h, &d, 0.1, 4), narrow);
     }
@@ -625,9 +643,13 @@ mod tests {
         let ground: Vec<f32> = (0..w * h)
             .map(|i| 1.0 / (10.0 - 9.5 * (i / w) as f32 / (h - 1) as f32))
             .collect();
-        assert!(occluding_zone(w, h, &ground, 0.1, 10).iter().all(|&v| v == 0.0));
+        assert!(occluding_zone(w, h, &ground, 0.1, 10)
+            .iter()
+            .all(|&v| v == 0.0));
         let tilted: Vec<f32> = (0..w * h).map(|i| 0.5 + 0.05 * (i % w) as f32).collect();
-        assert!(occluding_zone(w, h, &tilted, 0.1, 10).iter().all(|&v| v == 0.0));
+        assert!(occluding_zone(w, h, &tilted, 0.1, 10)
+            .iter()
+            .all(|&v| v == 0.0));
     }
 
     #[test]

@@ -136,9 +136,10 @@ impl Context<'_> {
                 if hidden[j] && near[j] {
                     // Opaque behind an occluder; nothing under a continuous surface's nearer
                     // layers, whose light adds to this one's.
-                    alpha[j] = self.occludes.as_ref().map_or(1.0, |o| {
-                        o[(region.y0 + j / rw) * w + region.x0 + j % rw]
-                    });
+                    alpha[j] = self
+                        .occludes
+                        .as_ref()
+                        .map_or(1.0, |o| o[(region.y0 + j / rw) * w + region.x0 + j % rw]);
                 }
             }
         }
