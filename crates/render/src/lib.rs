@@ -40,6 +40,7 @@ mod kernel;
 pub mod label;
 mod layers;
 mod matte;
+mod occlusion;
 pub mod pipeline;
 mod resample;
 pub mod simulator;

@@ -102,7 +102,7 @@ pub struct RenderSettings {
     /// true): a layer hides what is behind it, and the hidden part behind it is filled, only
     /// near an occluding edge (a jump of at least [`RenderSettings::edge_jump_d`], sharp or
     /// graded over up to 16 pixels as in a depth map from stereo or a depth estimator, between
-    /// flatter surfaces; `matte::occluding_zone`). Off, every layer is put "over" the ones
+    /// flatter surfaces; `occlusion::occluding_zone`). Off, every layer is put "over" the ones
     /// behind it everywhere, and a sloping surface shows a line at each plane boundary.
     pub slopes_add: bool,
 }
@@ -319,7 +319,7 @@ pub(crate) fn render_cancellable<P: Borrow<DepthPlane> + Sync>(
         .collect();
     let occludes = (settings.slopes_add && planes.len() > 1).then(|| {
         let reach: usize = fill_radius.iter().copied().max().unwrap_or(0);
-        crate::matte::occluding_zone(w, h, depth.diopters(), settings.edge_jump_d as f32, reach)
+        crate::occlusion::occluding_zone(w, h, depth.diopters(), settings.edge_jump_d as f32, reach)
     });
     let reducible = planes.len() > 1 && settings.reduce_tolerance > 0.0;
     // Each channel on its own: a colour PSF's channels differ in focus (the chromatic eye), so
