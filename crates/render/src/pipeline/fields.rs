@@ -107,7 +107,13 @@ impl Context<'_> {
                 }
             }
         }
-        if fr > 0 && hidden.iter().any(|&v| v) {
+        // A hidden pixel is filled only as far as the occluding zone lets it show (its
+        // opacity below); where the zone is 0 at every hidden pixel (a band of a continuous
+        // surface) the fill would have no opacity, so it is skipped.
+        let at = |j: usize| (region.y0 + j / rw) * w + region.x0 + j % rw;
+        let occluded =
+            |j: usize| hidden[j] && self.occludes.as_ref().is_none_or(|o| o[at(j)] > 0.0);
+        if fr > 0 && (0..rw * rh).any(occluded) {
             // The hidden part continues the visible one in colour (pull-push) and in its share
             // of the next plane's PSF (the nearest visible pixel's), so that the blur does not
             // change where the layer's visible pixels end.
@@ -136,10 +142,7 @@ impl Context<'_> {
                 if hidden[j] && near[j] {
                     // Opaque behind an occluder; nothing under a continuous surface's nearer
                     // layers, whose light adds to this one's.
-                    alpha[j] = self
-                        .occludes
-                        .as_ref()
-                        .map_or(1.0, |o| o[(region.y0 + j / rw) * w + region.x0 + j % rw]);
+                    alpha[j] = self.occludes.as_ref().map_or(1.0, |o| o[at(j)]);
                 }
             }
         }
