@@ -485,3 +485,83 @@ fn bad_planes_and_sizes_are_errors() {
     )
     .is_err());
 }
+
+/// Regression (the acceptance audit's streaks on steep textured slopes): a slope textured
+/// with black and white stripes, depth running down the image over many planes. A continuous
+/// surface hides none of its parts, so each pixel's light is spread by the PSF interpolated to
+/// its depth and nothing is hidden: the render must equal that sum, done pixel by pixel (the
+/// slow, obvious reference), divided by the sum of the PSFs alone. Each plane's layer put
+/// "over" the one behind it, with its hidden part filled, drew a line at each plane boundary.
+#[test]
+fn a_textured_slope_shows_no_line_at_plane_boundaries() {
+    let (w, h) = (96, 200);
+    let stripes: Vec<f32> = (0..w * h)
+        .map(|i| if (i % w) / 6 % 2 == 0 { 1.0 } else { 0.02 })
+        .collect();
+    let img = LinearImage::new(w, h, ARCMIN, [0, 1, 2].map(|_| stripes.clone())).unwrap();
+    let diopters: Vec<f32> = (0..w * h)
+        .map(|i| 0.5 + 1.5 * (i / w) as f32 / (h - 1) as f32)
+        .collect();
+    let depth = DepthMap::from_diopters(w, h, diopters.clone()).unwrap();
+    let planes_d = plan_planes(&depth, default_spacing_d(PUPIL_MM));
+    assert!(planes_d.len() >= 20, "{}", planes_d.len());
+    let planes = defocus_planes(&planes_d, PUPIL_MM, 0.0, ARCMIN);
+    let psf = |k: usize| match &planes[k].psf {
+        PlanePsf::Mono(p) => p,
+        PlanePsf::Rgb(_) => unreachable!(),
+    };
+    // Pixel p's kernel at offset (dy, dx): its two planes' PSFs weighted linearly in diopters.
+    let kernel = |p: usize, dy: isize, dx: isize| {
+        let d = diopters[p] as f64;
+        let k = planes_d
+            .partition_point(|&pd| pd <= d)
+            .clamp(1, planes_d.len() - 1)
+            - 1;
+        let t = ((d - planes_d[k]) / (planes_d[k + 1] - planes_d[k])).clamp(0.0, 1.0);
+        let tap = |k: usize| {
+            let (q, c) = (psf(k), psf(k).center() as isize);
+            let (u, v) = (c + dy, c + dx);
+            let inside = (0..q.size() as isize).contains(&u) && (0..q.size() as isize).contains(&v);
+            if inside {
+                q.at(u as usize, v as usize)
+            } else {
+                0.0
+            }
+        };
+        (1.0 - t) * tap(k) + t * tap(k + 1)
+    };
+    let reach = (0..planes.len()).map(|k| psf(k).center()).max().unwrap() as isize;
+    // Away from the frame, whose edges the render extends by replication.
+    let margin = reach as usize + 1;
+    let worst_error = |settings: &RenderSettings| {
+        let out = render(&img, &depth, &planes, settings, &quiet).unwrap();
+        let g = out.image.channel(1);
+        let mut worst: f64 = 0.0;
+        for y in margin..h - margin {
+            for x in margin..w - margin {
+                let (mut light, mut weight) = (0.0, 0.0);
+                for sy in y as isize - reach..=y as isize + reach {
+                    for sx in x as isize - reach..=x as isize + reach {
+                        let p = sy as usize * w + sx as usize;
+                        let k = kernel(p, y as isize - sy, x as isize - sx);
+                        light += k * stripes[p] as f64;
+                        weight += k;
+                    }
+                }
+                worst = worst.max((g[y * w + x] as f64 - light / weight).abs());
+            }
+        }
+        worst
+    };
+    let exact = RenderSettings {
+        reduce_tolerance: 0.0,
+        ..RenderSettings::default()
+    };
+    let added = worst_error(&exact);
+    let over = worst_error(&RenderSettings {
+        slopes_add: false,
+        ..exact.clone()
+    });
+    eprintln!("textured slope, {} planes, against the pixel-by-pixel sum: max error {added:.2e} (layers over each other: {over:.2e})", planes.len());
+    assert!(added < 1e-4, "{added}");
+}
