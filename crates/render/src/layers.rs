@@ -14,6 +14,11 @@
 //! not absent): [`Role::Hidden`].
 
 use raster::DepthMap;
+use rayon::prelude::*;
+
+/// Pixels per task when a pass over every pixel runs in parallel: large enough that the task
+/// overhead vanishes, small enough that two cores share a 1080p frame evenly.
+const PIXELS_PER_TASK: usize = 1 << 16;
 
 /// The seed's plane spacing in diopters for a pupil of `pupil_mm`: `dD = Theta / p` with
 /// `Theta` = 1 arcmin (0.0485 D at 6 mm), so neighbouring planes' blur disks differ by 1
@@ -38,14 +43,24 @@ pub fn plan_planes(depth: &DepthMap, spacing_d: f64) -> Vec<f64> {
     }
     let grid = grid_planes(lo, hi, spacing_d);
     let n = grid.len();
-    let a = Assignment::new(depth, &grid);
-    let mut used = vec![false; n];
-    for (&k, &t) in a.plane.iter().zip(&a.near_alpha) {
-        used[k as usize] = true;
-        if t > 0.0 {
-            used[k as usize + 1] = true;
-        }
-    }
+    let used = depth
+        .diopters()
+        .par_chunks(PIXELS_PER_TASK)
+        .map(|chunk| {
+            let mut used = vec![false; n];
+            for &d in chunk {
+                let (k, t) = locate(&grid, d as f64);
+                used[k] = true;
+                if t > 0.0 {
+                    used[k + 1] = true;
+                }
+            }
+            used
+        })
+        .reduce(
+            || vec![false; n],
+            |a, b| a.iter().zip(&b).map(|(&x, &y)| x || y).collect(),
+        );
     grid.into_iter()
         .zip(used)
         .filter_map(|(d, u)| u.then_some(d))
@@ -109,13 +124,15 @@ impl Assignment {
     pub fn new(depth: &DepthMap, planes: &[f64]) -> Assignment {
         assert!(!planes.is_empty(), "no planes");
         let n = planes.len();
-        let mut plane = Vec::with_capacity(depth.diopters().len());
-        let mut near_alpha = Vec::with_capacity(depth.diopters().len());
-        for &d in depth.diopters() {
-            let (k, t) = locate(planes, d as f64);
-            plane.push(k as u32);
-            near_alpha.push(t);
-        }
+        let (plane, near_alpha) = depth
+            .diopters()
+            .par_iter()
+            .with_min_len(PIXELS_PER_TASK)
+            .map(|&d| {
+                let (k, t) = locate(planes, d as f64);
+                (k as u32, t)
+            })
+            .unzip();
         Assignment {
             plane,
             near_alpha,
@@ -138,11 +155,30 @@ impl Assignment {
     /// Bounding box `[x0, x1) x [y0, y1)` of each layer's visible pixels in a `width`-wide
     /// image; `None` for an empty layer.
     pub fn bounding_boxes(&self, width: usize) -> Vec<Option<Rect>> {
-        let mut boxes: Vec<Option<Rect>> = vec![None; self.planes];
-        for (i, &p) in self.plane.iter().enumerate() {
-            Rect::include(&mut boxes[p as usize], i % width, i / width);
-        }
-        boxes
+        // Whole rows per task, each task's boxes merged (a union: the order does not matter).
+        let rows_per_task = PIXELS_PER_TASK.div_ceil(width.max(1));
+        self.plane
+            .par_chunks(rows_per_task * width.max(1))
+            .enumerate()
+            .map(|(task, chunk)| {
+                let mut boxes: Vec<Option<Rect>> = vec![None; self.planes];
+                let y0 = task * rows_per_task;
+                for (row, line) in chunk.chunks(width.max(1)).enumerate() {
+                    for (x, &p) in line.iter().enumerate() {
+                        Rect::include(&mut boxes[p as usize], x, y0 + row);
+                    }
+                }
+                boxes
+            })
+            .reduce(
+                || vec![None; self.planes],
+                |a, b| {
+                    a.into_iter()
+                        .zip(b)
+                        .map(|(a, b)| Rect::union(a, b))
+                        .collect()
+                },
+            )
     }
 }
 
@@ -182,6 +218,20 @@ impl Rect {
         (r.y0, r.y1) = (r.y0.min(y), r.y1.max(y + 1));
     }
 
+    /// The smallest box holding both (`None`: empty).
+    pub fn union(a: Option<Rect>, b: Option<Rect>) -> Option<Rect> {
+        match (a, b) {
+            (Some(a), Some(b)) => Some(Rect {
+                x0: a.x0.min(b.x0),
+                x1: a.x1.max(b.x1),
+                y0: a.y0.min(b.y0),
+                y1: a.y1.max(b.y1),
+            }),
+            (a, None) => a,
+            (None, b) => b,
+        }
+    }
+
     /// Grown by `m` on every side, clipped to `width x height`.
     pub fn grown_clipped(&self, m: usize, width: usize, height: usize) -> Rect {
         Rect {
@@ -196,6 +246,42 @@ impl Rect {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_parallel_passes_equal_a_serial_pass_over_every_pixel() {
+        // Several tasks' worth of pixels, a width that does not divide them, depths spread
+        // over the planes unevenly (some planes unused).
+        let (w, h) = (333, 700);
+        let mut s = 7u64;
+        let d: Vec<f32> = (0..w * h)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (s >> 40) as f32 / (1u64 << 24) as f32;
+                0.2 + 2.0 * u * u * u
+            })
+            .collect();
+        let depth = DepthMap::from_diopters(w, h, d.clone()).unwrap();
+        let grid = grid_planes(0.2, 2.2, 0.05);
+        let a = Assignment::new(&depth, &grid);
+        let mut boxes: Vec<Option<Rect>> = vec![None; grid.len()];
+        let mut used = vec![false; grid.len()];
+        for (i, &v) in d.iter().enumerate() {
+            let (k, t) = locate(&grid, v as f64);
+            assert_eq!((a.plane[i], a.near_alpha[i]), (k as u32, t));
+            Rect::include(&mut boxes[k], i % w, i / w);
+            used[k] = true;
+            used[k + 1] |= t > 0.0;
+        }
+        assert_eq!(a.bounding_boxes(w), boxes);
+        let (lo, hi) = depth.range();
+        let want: Vec<f64> = grid_planes(lo as f64, hi as f64, 0.05)
+            .into_iter()
+            .filter(|&p| grid.iter().position(|&g| g == p).is_some_and(|k| used[k]))
+            .collect();
+        assert_eq!(plan_planes(&depth, 0.05), want);
+    }
 
     #[test]
     fn the_seed_spacing_at_6_mm() {
