@@ -17,9 +17,18 @@ use rayon::prelude::*;
 use crate::matte::EDGE_RATIO;
 
 /// The distances (pixels) between the two pixels of a pair that [`occluding_zone`] tests for
-/// an occluding edge: a jump graded over up to 16 pixels (the soft edge of a depth map from
-/// stereo or a depth estimator, a Gaussian of sigma up to about 6 pixels) still occludes.
-const ZONE_SPANS: [usize; 8] = [1, 2, 3, 4, 6, 8, 12, 16];
+/// an occluding edge: a jump graded over up to 128 pixels (the soft edge of a depth map from
+/// stereo or a depth estimator, a Gaussian of sigma up to about 40 pixels) still occludes.
+const ZONE_SPANS: [usize; 14] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128];
+
+/// Spans up to this are tested at every pixel; a wider span `s` only at every `s / 8`-th
+/// pixel along the pair (a jump graded over `s` pixels is still caught within `s / 16` of its
+/// middle), and only where the steps on both sides of the pair are in the frame (a convex
+/// slope's last pair before the frame's edge would otherwise pass for an edge).
+const DENSE_SPANS: usize = 16;
+
+/// How many positions a wide span's pair takes along its own length.
+const POSITIONS_PER_SPAN: usize = 8;
 
 /// How much of each pixel's light may be hidden behind it: 1 near the near side of an
 /// occluding edge, 0 on continuous surfaces, soft in between.
@@ -40,10 +49,11 @@ pub(crate) fn occluding_zone(
     min_jump_d: f32,
     reach: usize,
 ) -> Vec<f32> {
-    occluding_zone_spans(w, h, d, min_jump_d, reach, &ZONE_SPANS)
+    occluding_zone_spans(w, h, d, min_jump_d, reach, &ZONE_SPANS, true)
 }
 
-/// [`occluding_zone`] with pairs `s` pixels apart for each `s` of `spans`.
+/// [`occluding_zone`] with pairs `s` pixels apart for each `s` of `spans`; `skip_flat` skips
+/// the tiles that cannot hold an edge (off: every pixel is tested, the slow reference).
 fn occluding_zone_spans(
     w: usize,
     h: usize,
@@ -51,6 +61,7 @@ fn occluding_zone_spans(
     min_jump_d: f32,
     reach: usize,
     spans: &[usize],
+    skip_flat: bool,
 ) -> Vec<f32> {
     let mut seed = vec![false; w * h];
     // The pair (i, j = i + s along a row or a column) is an edge's if it jumps by `min_jump_d`
@@ -81,20 +92,36 @@ fn occluding_zone_spans(
             }
         }
     };
+    // Only a tile whose depths, with the pixels up to the widest span right of and below it,
+    // differ by `min_jump_d` can hold a pair's first pixel: most of a picture is skipped.
+    // Tiles for the dense spans and, larger, for the wide ones.
+    let dense_reach = spans
+        .iter()
+        .copied()
+        .filter(|&s| s <= DENSE_SPANS)
+        .max()
+        .unwrap_or(0);
+    let wide_reach = spans.iter().copied().max().unwrap_or(0);
+    let jump = if skip_flat { min_jump_d } else { 0.0 };
+    let dense = ActiveTiles::new(w, h, d, jump, TILE_PX, dense_reach);
+    let wide = ActiveTiles::new(w, h, d, jump, wide_reach.max(TILE_PX), wide_reach);
     for &s in spans {
+        let (tiles, every, both_sides) = if s <= DENSE_SPANS {
+            (&dense, 1, false)
+        } else {
+            (&wide, (s / POSITIONS_PER_SPAN).max(1), true)
+        };
         // The pairs found in parallel (rows of their first pixel), marked in order.
         if s < w {
             let found: Vec<usize> = (0..h)
                 .into_par_iter()
                 .flat_map_iter(|y| {
-                    (y * w..y * w + w - s).filter(move |&i| {
-                        let x = i - y * w;
-                        test(
-                            i,
-                            i + s,
-                            (x >= s).then(|| i - s),
-                            (x + 2 * s < w).then(|| i + 2 * s),
-                        )
+                    tiles.columns(y, w - s, every).filter_map(move |x| {
+                        let i = y * w + x;
+                        let before = (x >= s).then(|| i - s);
+                        let after = (x + 2 * s < w).then(|| i + 2 * s);
+                        let sides = !both_sides || (before.is_some() && after.is_some());
+                        (sides && test(i, i + s, before, after)).then_some(i)
                     })
                 })
                 .collect();
@@ -106,14 +133,14 @@ fn occluding_zone_spans(
             let sw = s * w;
             let found: Vec<usize> = (0..h - s)
                 .into_par_iter()
+                .filter(|y| y % every == 0)
                 .flat_map_iter(|y| {
-                    (y * w..y * w + w).filter(move |&i| {
-                        test(
-                            i,
-                            i + sw,
-                            (y >= s).then(|| i - sw),
-                            (y + 2 * s < h).then(|| i + 2 * sw),
-                        )
+                    tiles.columns(y, w, 1).filter_map(move |x| {
+                        let i = y * w + x;
+                        let before = (y >= s).then(|| i - sw);
+                        let after = (y + 2 * s < h).then(|| i + 2 * sw);
+                        let sides = !both_sides || (before.is_some() && after.is_some());
+                        (sides && test(i, i + sw, before, after)).then_some(i)
                     })
                 })
                 .collect();
@@ -134,22 +161,110 @@ fn occluding_zone_spans(
     m
 }
 
-/// Mean over the `(2 r + 1)^2` box around each pixel (clamped at the frame).
-fn box_blur(w: usize, h: usize, v: &mut [f32], r: usize) {
-    let pass = |v: &mut [f32], n: usize, lines: usize, at: &dyn Fn(usize, usize) -> usize| {
-        let mut line = vec![0.0f64; n + 1];
-        for l in 0..lines {
-            for k in 0..n {
-                line[k + 1] = line[k] + v[at(l, k)] as f64;
-            }
-            for k in 0..n {
-                let (a, b) = (k.saturating_sub(r), (k + r + 1).min(n));
-                v[at(l, k)] = ((line[b] - line[a]) / (b - a) as f64) as f32;
-            }
+/// Side of the square tiles of [`ActiveTiles`] for the dense spans, in pixels.
+const TILE_PX: usize = 32;
+
+/// Which tiles of a depth map can hold the first pixel of an edge's pair: those whose depths,
+/// over the tile and the `reach` pixels right of and below it, span at least the jump.
+struct ActiveTiles {
+    /// Side of a tile in pixels.
+    tile: usize,
+    /// Tiles across.
+    across: usize,
+    /// Row-major, one per tile.
+    active: Vec<bool>,
+}
+
+impl ActiveTiles {
+    fn new(w: usize, h: usize, d: &[f32], min_jump_d: f32, tile: usize, reach: usize) -> Self {
+        let across = w.div_ceil(tile);
+        let down = h.div_ceil(tile);
+        let active = (0..across * down)
+            .into_par_iter()
+            .map(|t| {
+                let (x0, y0) = ((t % across) * tile, (t / across) * tile);
+                let (x1, y1) = ((x0 + tile + reach).min(w), (y0 + tile + reach).min(h));
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for y in y0..y1 {
+                    for &v in &d[y * w + x0..y * w + x1] {
+                        (lo, hi) = (lo.min(v), hi.max(v));
+                    }
+                }
+                hi - lo >= min_jump_d
+            })
+            .collect();
+        ActiveTiles {
+            tile,
+            across,
+            active,
         }
+    }
+
+    /// The columns below `x_end` of row `y` that lie in active tiles and are multiples of
+    /// `every`, in order.
+    fn columns(&self, y: usize, x_end: usize, every: usize) -> impl Iterator<Item = usize> + '_ {
+        let tile = self.tile;
+        let row = &self.active[(y / tile) * self.across..][..self.across];
+        row.iter()
+            .enumerate()
+            .filter(|&(_, &on)| on)
+            .flat_map(move |(t, _)| {
+                let start = (t * tile).div_ceil(every) * every;
+                (start..((t + 1) * tile).min(x_end)).step_by(every)
+            })
+    }
+}
+
+/// Mean over the `(2 r + 1)^2` box around each pixel (clamped at the frame), rows and then
+/// columns; rows in parallel, and columns in strips that read whole row segments, each column
+/// summed in the same order whatever the number of threads.
+fn box_blur(w: usize, h: usize, v: &mut [f32], r: usize) {
+    // The clamped window mean of `n` values read by `get`, written by `set`, from their sums.
+    let window = |n: usize, sums: &[f64], k: usize| {
+        let (a, b) = (k.saturating_sub(r), (k + r + 1).min(n));
+        ((sums[b] - sums[a]) / (b - a) as f64) as f32
     };
-    pass(v, w, h, &|l, k| l * w + k);
-    pass(v, h, w, &|l, k| k * w + l);
+    v.par_chunks_mut(w.max(1)).for_each(|row| {
+        let mut sums = vec![0.0f64; w + 1];
+        for k in 0..w {
+            sums[k + 1] = sums[k] + row[k] as f64;
+        }
+        for (k, out) in row.iter_mut().enumerate() {
+            *out = window(w, &sums, k);
+        }
+    });
+    const STRIP: usize = 64;
+    let strips: Vec<(usize, Vec<f32>)> = (0..w.div_ceil(STRIP))
+        .into_par_iter()
+        .map(|s| {
+            let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
+            let sw = x1 - x0;
+            // sums[k * sw + c]: the sum of column x0 + c over rows 0..k.
+            let mut sums = vec![0.0f64; (h + 1) * sw];
+            for y in 0..h {
+                for c in 0..sw {
+                    sums[(y + 1) * sw + c] = sums[y * sw + c] + v[y * w + x0 + c] as f64;
+                }
+            }
+            let mut out = vec![0.0f32; h * sw];
+            let mut column = vec![0.0f64; h + 1];
+            for c in 0..sw {
+                for (k, s) in column.iter_mut().enumerate() {
+                    *s = sums[k * sw + c];
+                }
+                for y in 0..h {
+                    out[y * sw + c] = window(h, &column, y);
+                }
+            }
+            (x0, out)
+        })
+        .collect();
+    for (x0, out) in strips {
+        let sw = out.len() / h.max(1);
+        for y in 0..h {
+            v[y * w + x0..][..sw].copy_from_slice(&out[y * sw..][..sw]);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -179,8 +294,11 @@ mod tests {
 
     #[test]
     fn a_soft_occluding_edge_is_in_the_occluding_zone() {
-        let (w, h) = (160, 8);
-        for sigma in [0.3, 1.0, 2.0, 4.0, 6.0] {
+        // Softer than a depth estimator's edges at the picture's resolution (sigma 10 to 30 px
+        // is what blurring a mask gives; the acceptance audit's sigma 10 and 15 made a near
+        // object see-through when only spans up to 16 were tested).
+        let (w, h) = (640, 8);
+        for sigma in [0.3, 1.0, 2.0, 4.0, 6.0, 10.0, 15.0, 20.0, 30.0] {
             let z = occluding_zone(w, h, &soft_edge(w, h, sigma), 0.1, 10);
             for x in w / 2 - 8..w / 2 + 8 {
                 assert_eq!(z[3 * w + x], 1.0, "sigma {sigma}, column {x}");
@@ -197,7 +315,7 @@ mod tests {
         let d: Vec<f32> = (0..w * h)
             .map(|i| if i % w >= 60 { 2.0 } else { 0.5 })
             .collect();
-        let narrow = occluding_zone_spans(w, h, &d, 0.1, 4, &[1, 2, 3]);
+        let narrow = occluding_zone_spans(w, h, &d, 0.1, 4, &[1, 2, 3], true);
         assert_eq!(occluding_zone(w, h, &d, 0.1, 4), narrow);
     }
 
@@ -216,5 +334,63 @@ mod tests {
         assert!(occluding_zone(w, h, &tilted, 0.1, 10)
             .iter()
             .all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn skipping_flat_tiles_finds_the_zone_of_testing_every_pixel() {
+        // Edges of every kind across tile borders: a sharp disc, a soft-edged bar, a slope and
+        // a step just under the threshold, at a size no whole number of tiles fits.
+        let (w, h) = (203, 141);
+        let d: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let disc = if (x - 60.0).hypot(y - 70.0) < 25.0 {
+                    2.5
+                } else {
+                    0.0
+                };
+                let bar = 1.5 / (1.0 + ((x - 150.0).abs() - 12.0).exp());
+                let slope = 0.004 * y;
+                let step = if x > 100.0 && y > 100.0 { 0.09 } else { 0.0 };
+                (0.3 + slope + step).max(disc).max(bar)
+            })
+            .collect();
+        for reach in [0, 5, 20] {
+            let fast = occluding_zone_spans(w, h, &d, 0.1, reach, &ZONE_SPANS, true);
+            let slow = occluding_zone_spans(w, h, &d, 0.1, reach, &ZONE_SPANS, false);
+            assert_eq!(fast, slow, "reach {reach}");
+            assert!(fast.contains(&1.0) && fast.contains(&0.0));
+        }
+    }
+
+    #[test]
+    fn the_box_blur_in_strips_equals_one_line_at_a_time() {
+        // The obvious version: each row, then each column, summed along the line.
+        let slow = |w: usize, h: usize, v: &mut [f32], r: usize| {
+            let pass =
+                |v: &mut [f32], n: usize, lines: usize, at: &dyn Fn(usize, usize) -> usize| {
+                    let mut line = vec![0.0f64; n + 1];
+                    for l in 0..lines {
+                        for k in 0..n {
+                            line[k + 1] = line[k] + v[at(l, k)] as f64;
+                        }
+                        for k in 0..n {
+                            let (a, b) = (k.saturating_sub(r), (k + r + 1).min(n));
+                            v[at(l, k)] = ((line[b] - line[a]) / (b - a) as f64) as f32;
+                        }
+                    }
+                };
+            pass(v, w, h, &|l, k| l * w + k);
+            pass(v, h, w, &|l, k| k * w + l);
+        };
+        for (w, h, r) in [(150, 97, 3), (64, 1, 5), (1, 80, 2), (130, 70, 40)] {
+            let v: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 7919) % 13) as f32 / 13.0)
+                .collect();
+            let (mut a, mut b) = (v.clone(), v);
+            box_blur(w, h, &mut a, r);
+            slow(w, h, &mut b, r);
+            assert_eq!(a, b, "{w} x {h}, r {r}");
+        }
     }
 }
