@@ -28,11 +28,12 @@ RUNS=1
 OUT=$ROOT/target/bench-numpy
 WHOLE_FRAME=()
 
-usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+fail() { echo "run_numpy_baseline.sh: $1" >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case $1 in
         --eyes|--modes|--size|--runs|--out)
-            [ $# -ge 2 ] || { echo "run_numpy_baseline.sh: $1 needs a value" >&2; exit 2; } ;;&
+            [ $# -ge 2 ] || fail "$1 needs a value" ;;&
         --eyes) EYES=$2; shift 2 ;;
         --modes) MODES=$2; shift 2 ;;
         --mono) MODES=mono; shift ;;
@@ -40,9 +41,21 @@ while [ $# -gt 0 ]; do
         --runs) RUNS=$2; shift 2 ;;
         --out) OUT=$2; shift 2 ;;
         --whole-frame) WHOLE_FRAME=(--whole-frame); shift ;;
-        *) usage ;;
+        -h|--help) usage ;;
+        *) echo "run_numpy_baseline.sh: unknown option $1" >&2; usage ;;
     esac
 done
+# Every value is checked before the build, so a typo costs nothing.
+[[ $RUNS =~ ^[1-9][0-9]*$ ]] || fail "--runs must be a positive whole number, got '$RUNS'"
+[[ $SIZE =~ ^[1-9][0-9]*x[1-9][0-9]*$ ]] || fail "--size must be WIDTHxHEIGHT, e.g. 1920x1080, got '$SIZE'"
+for mode in ${MODES//,/ }; do
+    case $mode in
+        colour|mono) ;;
+        *) fail "--modes: unknown mode '$mode' (colour or mono)" ;;
+    esac
+done
+[ -n "${EYES//,/}" ] || fail "--eyes is empty"
+[ -n "${MODES//,/}" ] || fail "--modes is empty"
 WIDTH=${SIZE%x*}
 HEIGHT=${SIZE#*x}
 
