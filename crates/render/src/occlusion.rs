@@ -18,7 +18,7 @@ use crate::matte::EDGE_RATIO;
 
 /// The distances (pixels) between the two pixels of a pair that [`occluding_zone`] tests for
 /// an occluding edge: a jump graded over up to 128 pixels (the soft edge of a depth map from
-/// stereo or a depth estimator, a Gaussian of sigma up to about 40 pixels) still occludes.
+/// stereo or a depth estimator; measured up to a Gaussian of sigma 24 pixels) still occludes.
 const ZONE_SPANS: [usize; 14] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128];
 
 /// Spans up to this are tested at every pixel; a wider span `s` only at every `s / 8`-th
