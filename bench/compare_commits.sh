@@ -45,14 +45,8 @@ while [ $# -gt 0 ]; do
         *) fail "unknown option $1" ;;
     esac
 done
-[[ $RUNS =~ ^[1-9][0-9]*$ ]] || fail "--runs must be a positive whole number, got '$RUNS'"
-for mode in ${MODES//,/ }; do
-    case $mode in
-        colour|mono) ;;
-        *) fail "--modes: unknown mode '$mode' (colour or mono)" ;;
-    esac
-done
-[ -n "${EYES//,/}" ] || fail "--eyes is empty"
+# shellcheck source=bench/check_args.sh
+. "$ROOT/bench/check_args.sh"
 [ -x /usr/bin/time ] || { echo "needs GNU time at /usr/bin/time" >&2; exit 2; }
 
 echo "== building $BASE in $BASE_DIR/src and the working tree (release)"

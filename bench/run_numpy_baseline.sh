@@ -46,16 +46,9 @@ while [ $# -gt 0 ]; do
     esac
 done
 # Every value is checked before the build, so a typo costs nothing.
-[[ $RUNS =~ ^[1-9][0-9]*$ ]] || fail "--runs must be a positive whole number, got '$RUNS'"
+# shellcheck source=bench/check_args.sh
+. "$ROOT/bench/check_args.sh"
 [[ $SIZE =~ ^[1-9][0-9]*x[1-9][0-9]*$ ]] || fail "--size must be WIDTHxHEIGHT, e.g. 1920x1080, got '$SIZE'"
-for mode in ${MODES//,/ }; do
-    case $mode in
-        colour|mono) ;;
-        *) fail "--modes: unknown mode '$mode' (colour or mono)" ;;
-    esac
-done
-[ -n "${EYES//,/}" ] || fail "--eyes is empty"
-[ -n "${MODES//,/}" ] || fail "--modes is empty"
 WIDTH=${SIZE%x*}
 HEIGHT=${SIZE#*x}
 
