@@ -8,6 +8,7 @@
 //! user to run on their own files (the uploads under the names they had).
 
 use anyhow::{bail, Result};
+use raster::AngularSize;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -314,6 +315,24 @@ impl RenderRequest {
                 depth, distance_m, ..
             } if depth.is_some() == distance_m.is_some() => {
                 bail!("scene: a photo needs its depth (an uploaded depth map) or distance_m, one of them")
+            }
+            SceneRequest::Photo {
+                fov_deg,
+                arcmin_per_px,
+                ..
+            } => {
+                // The scene's angular size serves every side, so its error names the scene's
+                // field (the command line's own check would name the first side and a flag).
+                let given = [
+                    fov_deg.map(AngularSize::FovDeg),
+                    arcmin_per_px.map(AngularSize::ArcminPerPx),
+                ];
+                for size in given.into_iter().flatten() {
+                    if let Err(e) = size.check() {
+                        bail!("scene.{} {}: {}", e.field, e.value, e.expected);
+                    }
+                }
+                Ok(())
             }
             _ => Ok(()),
         }

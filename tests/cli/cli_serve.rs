@@ -458,7 +458,7 @@ fn bad_uploads_get_clear_4xx_answers_and_the_server_keeps_serving() {
     assert!(String::from_utf8_lossy(&body).contains("64 MB"));
     server.alive();
     // Requests that are not what the API takes.
-    let bad: [(Value, &[&str]); 4] = [
+    let bad: [(Value, &[&str]); 6] = [
         (json!({"scene": {"kind": "chart"}, "sides": []}), &["sides"]),
         (
             json!({"scene": {"kind": "chart"}, "sides": [{"eye": "/etc/passwd"}]}),
@@ -471,6 +471,15 @@ fn bad_uploads_get_clear_4xx_answers_and_the_server_keeps_serving() {
         (
             json!({"scene": {"kind": "photo", "image": "u0-0", "distance_m": 2}, "sides": [{"eye": "normal"}]}),
             &["scene.image", "u0-0"],
+        ),
+        // The scene's angular size serves both sides: its error names the scene's field.
+        (
+            json!({"scene": {"kind": "photo", "image": "u0-0", "distance_m": 2, "fov_deg": 0}, "sides": [{"eye": "normal"}]}),
+            &["scene.fov_deg 0", "more than 0 and less than 180"],
+        ),
+        (
+            json!({"scene": {"kind": "photo", "image": "u0-0", "distance_m": 2, "arcmin_per_px": -1}, "sides": [{"eye": "normal"}]}),
+            &["scene.arcmin_per_px -1", "positive"],
         ),
     ];
     for (req, words) in bad {
