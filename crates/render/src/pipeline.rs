@@ -101,7 +101,7 @@ pub struct RenderSettings {
     /// Let the layers of a continuous surface add instead of hiding each other (default
     /// true): a layer hides what is behind it, and the hidden part behind it is filled, only
     /// near an occluding edge (a jump of at least [`RenderSettings::edge_jump_d`], sharp or
-    /// graded over up to 16 pixels as in a depth map from stereo or a depth estimator, between
+    /// graded over up to 128 pixels as in a depth map from stereo or a depth estimator, between
     /// flatter surfaces; `occlusion::occluding_zone`). Off, every layer is put "over" the ones
     /// behind it everywhere, and a sloping surface shows a line at each plane boundary.
     pub slopes_add: bool,
