@@ -4,8 +4,9 @@
 //! many depth planes (a ground plane, a wall seen at an angle) does not hide its own parts: its
 //! layers are thin bands whose blurred light adds to the neighbours' (putting each band "over"
 //! the next, with the hidden part behind it filled, draws a faint line at every plane
-//! boundary). The zone is 1 near the near side of an occluding edge, 0 on continuous surfaces
-//! and soft in between; the compositor and the hidden-part fill weight "over" by it.
+//! boundary). The zone is 1 near an occluding edge and 0 on continuous surfaces; the
+//! compositor puts a layer "over" the ones behind it, and the hidden-part fill is opaque, only
+//! where it is 1.
 //!
 //! An edge here is the matting's edge test (a jump of at least the edge threshold and
 //! [`EDGE_RATIO`] times the steps beside it) applied to pairs of pixels several spans apart,
@@ -30,8 +31,8 @@ const DENSE_SPANS: usize = 16;
 /// How many positions a wide span's pair takes along its own length.
 const POSITIONS_PER_SPAN: usize = 8;
 
-/// How much of each pixel's light may be hidden behind it: 1 near the near side of an
-/// occluding edge, 0 on continuous surfaces, soft in between.
+/// Whether each pixel's layer may hide what is behind it: 1 near an occluding edge, 0 on
+/// continuous surfaces.
 ///
 /// Seeds are the pairs of pixels [`ZONE_SPANS`] apart along a row or a column whose depths
 /// jump by at least `min_jump_d` and by [`EDGE_RATIO`] times the steps of that length beside
@@ -39,9 +40,8 @@ const POSITIONS_PER_SPAN: usize = 8;
 /// occluding edge is a jump between flatter surfaces at some span). A pair up to three pixels
 /// apart seeds its near pixel and those between; a wider one the pixels of the steps that
 /// carry its jump (at least half the mean step), so that a sharp edge found again at a wide
-/// span seeds no more than at a narrow one. The seeds are dilated by `reach` (the farthest a
-/// hidden part is filled) and the border smoothed over `reach / 2`, so the weight falls from
-/// 1 to 0 between `reach + 2` and `2 reach + 2` pixels from the nearest seed.
+/// span seeds no more than at a narrow one. The seeds are dilated (a square) by half as much
+/// again as `reach`, the farthest a hidden part is filled, plus 2 pixels.
 pub(crate) fn occluding_zone(
     w: usize,
     h: usize,
@@ -152,14 +152,20 @@ fn occluding_zone_spans(
     if !seed.iter().any(|&v| v) {
         return vec![0.0; w * h];
     }
-    // Weight 1 within `reach + 2` of a seed (the split pixels of an edge among them, whose
-    // two parts must composite "over" to keep their colour), 0 beyond `reach + 2 + 2 soft`.
-    let soft = (reach / 2).max(1);
-    let zone = crate::fill::dilate(w, h, &seed, reach + 2 + soft);
-    let mut m: Vec<f32> = zone.iter().map(|&v| f32::from(u8::from(v))).collect();
-    box_blur(w, h, &mut m, soft);
-    m
+    // 1 within `ZONE_MARGIN reach + 2` of a seed (the split pixels of an edge among them,
+    // whose two parts must composite "over" to keep their colour), 0 beyond. The border is
+    // sharp: a weight between 0 and 1 would let a near layer hide only part of the far
+    // layer's fill while that fill is itself only partly opaque, so the fill showed through
+    // near surfaces by up to a quarter of its weight (the audit's sphere: a street light
+    // dimmed by a third, darker than either way of compositing).
+    let radius = reach + reach / ZONE_MARGIN_DIVISOR + 2;
+    let zone = crate::fill::dilate(w, h, &seed, radius);
+    zone.iter().map(|&v| f32::from(u8::from(v))).collect()
 }
+
+/// The zone reaches `reach + reach / ZONE_MARGIN_DIVISOR + 2` pixels from an edge's seeds:
+/// beyond the farthest a hidden part is filled, so that a fill never ends inside the zone.
+const ZONE_MARGIN_DIVISOR: usize = 2;
 
 /// Side of the square tiles of [`ActiveTiles`] for the dense spans, in pixels.
 const TILE_PX: usize = 32;
@@ -212,58 +218,6 @@ impl ActiveTiles {
                 let start = (t * tile).div_ceil(every) * every;
                 (start..((t + 1) * tile).min(x_end)).step_by(every)
             })
-    }
-}
-
-/// Mean over the `(2 r + 1)^2` box around each pixel (clamped at the frame), rows and then
-/// columns; rows in parallel, and columns in strips that read whole row segments, each column
-/// summed in the same order whatever the number of threads.
-fn box_blur(w: usize, h: usize, v: &mut [f32], r: usize) {
-    // The clamped window mean of `n` values read by `get`, written by `set`, from their sums.
-    let window = |n: usize, sums: &[f64], k: usize| {
-        let (a, b) = (k.saturating_sub(r), (k + r + 1).min(n));
-        ((sums[b] - sums[a]) / (b - a) as f64) as f32
-    };
-    v.par_chunks_mut(w.max(1)).for_each(|row| {
-        let mut sums = vec![0.0f64; w + 1];
-        for k in 0..w {
-            sums[k + 1] = sums[k] + row[k] as f64;
-        }
-        for (k, out) in row.iter_mut().enumerate() {
-            *out = window(w, &sums, k);
-        }
-    });
-    const STRIP: usize = 64;
-    let strips: Vec<(usize, Vec<f32>)> = (0..w.div_ceil(STRIP))
-        .into_par_iter()
-        .map(|s| {
-            let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
-            let sw = x1 - x0;
-            // sums[k * sw + c]: the sum of column x0 + c over rows 0..k.
-            let mut sums = vec![0.0f64; (h + 1) * sw];
-            for y in 0..h {
-                for c in 0..sw {
-                    sums[(y + 1) * sw + c] = sums[y * sw + c] + v[y * w + x0 + c] as f64;
-                }
-            }
-            let mut out = vec![0.0f32; h * sw];
-            let mut column = vec![0.0f64; h + 1];
-            for c in 0..sw {
-                for (k, s) in column.iter_mut().enumerate() {
-                    *s = sums[k * sw + c];
-                }
-                for y in 0..h {
-                    out[y * sw + c] = window(h, &column, y);
-                }
-            }
-            (x0, out)
-        })
-        .collect();
-    for (x0, out) in strips {
-        let sw = out.len() / h.max(1);
-        for y in 0..h {
-            v[y * w + x0..][..sw].copy_from_slice(&out[y * sw..][..sw]);
-        }
     }
 }
 
@@ -360,37 +314,6 @@ mod tests {
             let slow = occluding_zone_spans(w, h, &d, 0.1, reach, &ZONE_SPANS, false);
             assert_eq!(fast, slow, "reach {reach}");
             assert!(fast.contains(&1.0) && fast.contains(&0.0));
-        }
-    }
-
-    #[test]
-    fn the_box_blur_in_strips_equals_one_line_at_a_time() {
-        // The obvious version: each row, then each column, summed along the line.
-        let slow = |w: usize, h: usize, v: &mut [f32], r: usize| {
-            let pass =
-                |v: &mut [f32], n: usize, lines: usize, at: &dyn Fn(usize, usize) -> usize| {
-                    let mut line = vec![0.0f64; n + 1];
-                    for l in 0..lines {
-                        for k in 0..n {
-                            line[k + 1] = line[k] + v[at(l, k)] as f64;
-                        }
-                        for k in 0..n {
-                            let (a, b) = (k.saturating_sub(r), (k + r + 1).min(n));
-                            v[at(l, k)] = ((line[b] - line[a]) / (b - a) as f64) as f32;
-                        }
-                    }
-                };
-            pass(v, w, h, &|l, k| l * w + k);
-            pass(v, h, w, &|l, k| k * w + l);
-        };
-        for (w, h, r) in [(150, 97, 3), (64, 1, 5), (1, 80, 2), (130, 70, 40)] {
-            let v: Vec<f32> = (0..w * h)
-                .map(|i| ((i * 7919) % 13) as f32 / 13.0)
-                .collect();
-            let (mut a, mut b) = (v.clone(), v);
-            box_blur(w, h, &mut a, r);
-            slow(w, h, &mut b, r);
-            assert_eq!(a, b, "{w} x {h}, r {r}");
         }
     }
 }
