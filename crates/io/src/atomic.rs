@@ -18,6 +18,7 @@ use std::cell::RefCell;
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// A write that did not complete; the destination is untouched.
@@ -67,12 +68,24 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
-/// Whether [`write_atomic`] could write `path`: its temporary file is created and removed,
-/// so that a folder the user may not write in is found before the work, not after it.
+/// Whether [`write_atomic`] could write `path`: a temporary file beside it is created and
+/// removed, so that a folder the user may not write in is found before the work, not after it.
+///
+/// Each call's file has a name of its own (`.NAME-probeN.PID.tmp`): threads of one process
+/// (the server's concurrent renders) check the same output name at once, and with one shared
+/// name one thread removed the file another had just made, which then failed to remove it
+/// ("No such file or directory"). The name keeps the PID last, so the sweep of a dead
+/// process's files still recognises it.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    File::create(&tmp)?;
-    fs::remove_file(&tmp)
+    static PROBES: AtomicU64 = AtomicU64::new(0);
+    let n = PROBES.fetch_add(1, Ordering::Relaxed);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let probe = path.with_file_name(format!(".{name}-probe{n}.{}.tmp", std::process::id()));
+    File::options().write(true).create_new(true).open(&probe)?;
+    fs::remove_file(&probe)
 }
 
 /// The process id in a temporary file's name `.NAME.PID.tmp`, if it is one.

@@ -100,3 +100,25 @@ fn temporary_files_of_ended_processes_are_swept_and_live_ones_kept() {
     assert_eq!(temp_owner("..12.tmp"), None);
     assert_eq!(temp_owner(".a.tmp"), None);
 }
+
+/// Regression (the server's twenty concurrent renders, one answered "cannot write in folder:
+/// No such file or directory"): threads checking the same output at once each use a probe of
+/// their own, and leave nothing behind.
+#[test]
+fn checks_of_one_output_from_many_threads_at_once_all_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("picture.png");
+    std::thread::scope(|s| {
+        for _ in 0..16 {
+            s.spawn(|| {
+                for _ in 0..200 {
+                    check_writable(&out).unwrap();
+                }
+            });
+        }
+    });
+    assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+    // A probe's name ends in this process's id, as the sweep of dead processes' files reads.
+    let probe = format!(".picture.png-probe0.{}.tmp", std::process::id());
+    assert_eq!(temp_owner(&probe), Some(std::process::id()));
+}
