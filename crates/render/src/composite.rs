@@ -43,15 +43,15 @@ impl Accumulator {
         self.over_where(region, colour, coverage, None)
     }
 
-    /// [`Accumulator::over`] where the layer hides what is behind it only in proportion to
-    /// `occludes` (full-frame, 0 to 1; `None`: everywhere): where it is 0 the layer's light
-    /// adds to the composite's (a continuous surface, whose layers do not hide each other).
+    /// [`Accumulator::over`] where the layer hides what is behind it only where `occludes`
+    /// (full-frame; `None`: everywhere) is true: elsewhere the layer's light adds to the
+    /// composite's (a continuous surface, whose layers do not hide each other).
     pub fn over_where(
         &mut self,
         region: Rect,
         colour: [&[f32]; 3],
         coverage: [&[f32]; 3],
-        occludes: Option<&[f32]>,
+        occludes: Option<&[bool]>,
     ) {
         let (rw, w) = (region.width(), self.width);
         let fresh = &self.fresh[region.y0..region.y1];
@@ -73,7 +73,11 @@ impl Accumulator {
                 let da = &mut da[region.x0..region.x1];
                 let occ = occludes.map(|o| &o[(region.y0 + ry) * w + region.x0..][..rw]);
                 for x in 0..rw {
-                    let keep = 1.0 - src_a[x] * occ.map_or(1.0, |o| o[x]);
+                    let keep = if occ.is_none_or(|o| o[x]) {
+                        1.0 - src_a[x]
+                    } else {
+                        1.0
+                    };
                     dc[x] = src_c[x] + keep * dc[x];
                     da[x] = src_a[x] + keep * da[x];
                 }

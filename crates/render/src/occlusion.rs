@@ -4,9 +4,9 @@
 //! many depth planes (a ground plane, a wall seen at an angle) does not hide its own parts: its
 //! layers are thin bands whose blurred light adds to the neighbours' (putting each band "over"
 //! the next, with the hidden part behind it filled, draws a faint line at every plane
-//! boundary). The zone is 1 near an occluding edge and 0 on continuous surfaces; the
-//! compositor puts a layer "over" the ones behind it, and the hidden-part fill is opaque, only
-//! where it is 1.
+//! boundary). The zone holds the pixels near an occluding edge, none of a continuous surface;
+//! the compositor puts a layer "over" the ones behind it, and the hidden-part fill is opaque,
+//! only in the zone.
 //!
 //! An edge here is the matting's edge test (a jump of at least the edge threshold and
 //! [`EDGE_RATIO`] times the steps beside it) applied to pairs of pixels several spans apart,
@@ -31,8 +31,8 @@ const DENSE_SPANS: usize = 16;
 /// How many positions a wide span's pair takes along its own length.
 const POSITIONS_PER_SPAN: usize = 8;
 
-/// Whether each pixel's layer may hide what is behind it: 1 near an occluding edge, 0 on
-/// continuous surfaces.
+/// Whether each pixel's layer may hide what is behind it: true near an occluding edge, false
+/// on continuous surfaces.
 ///
 /// Seeds are the pairs of pixels [`ZONE_SPANS`] apart along a row or a column whose depths
 /// jump by at least `min_jump_d` and by [`EDGE_RATIO`] times the steps of that length beside
@@ -48,7 +48,7 @@ pub(crate) fn occluding_zone(
     d: &[f32],
     min_jump_d: f32,
     reach: usize,
-) -> Vec<f32> {
+) -> Vec<bool> {
     occluding_zone_spans(w, h, d, min_jump_d, reach, &ZONE_SPANS, true)
 }
 
@@ -62,7 +62,7 @@ fn occluding_zone_spans(
     reach: usize,
     spans: &[usize],
     skip_flat: bool,
-) -> Vec<f32> {
+) -> Vec<bool> {
     let mut seed = vec![false; w * h];
     // The pair (i, j = i + s along a row or a column) is an edge's if it jumps by `min_jump_d`
     // and by EDGE_RATIO times the steps of length s before i and after j (where they exist).
@@ -150,17 +150,16 @@ fn occluding_zone_spans(
         }
     }
     if !seed.iter().any(|&v| v) {
-        return vec![0.0; w * h];
+        return seed;
     }
-    // 1 within `ZONE_MARGIN reach + 2` of a seed (the split pixels of an edge among them,
-    // whose two parts must composite "over" to keep their colour), 0 beyond. The border is
+    // True within `radius` of a seed (the split pixels of an edge among them,
+    // whose two parts must composite "over" to keep their colour), false beyond. The border is
     // sharp: a weight between 0 and 1 would let a near layer hide only part of the far
     // layer's fill while that fill is itself only partly opaque, so the fill showed through
     // near surfaces by up to a quarter of its weight (the audit's sphere: a street light
     // dimmed by a third, darker than either way of compositing).
     let radius = reach + reach / ZONE_MARGIN_DIVISOR + 2;
-    let zone = crate::fill::dilate(w, h, &seed, radius);
-    zone.iter().map(|&v| f32::from(u8::from(v))).collect()
+    crate::fill::dilate(w, h, &seed, radius)
 }
 
 /// The zone reaches `reach + reach / ZONE_MARGIN_DIVISOR + 2` pixels from an edge's seeds:
@@ -255,11 +254,11 @@ mod tests {
         for sigma in [0.3, 1.0, 2.0, 4.0, 6.0, 10.0, 15.0, 20.0, 30.0] {
             let z = occluding_zone(w, h, &soft_edge(w, h, sigma), 0.1, 10);
             for x in w / 2 - 8..w / 2 + 8 {
-                assert_eq!(z[3 * w + x], 1.0, "sigma {sigma}, column {x}");
+                assert!(z[3 * w + x], "sigma {sigma}, column {x}");
             }
             // and only near it: the flat sides far from the edge are not
-            assert_eq!(z[3 * w], 0.0, "sigma {sigma}");
-            assert_eq!(z[3 * w + w - 1], 0.0, "sigma {sigma}");
+            assert!(!z[3 * w], "sigma {sigma}");
+            assert!(!z[3 * w + w - 1], "sigma {sigma}");
         }
     }
 
@@ -281,13 +280,9 @@ mod tests {
         let ground: Vec<f32> = (0..w * h)
             .map(|i| 1.0 / (10.0 - 9.5 * (i / w) as f32 / (h - 1) as f32))
             .collect();
-        assert!(occluding_zone(w, h, &ground, 0.1, 10)
-            .iter()
-            .all(|&v| v == 0.0));
+        assert!(occluding_zone(w, h, &ground, 0.1, 10).iter().all(|&v| !v));
         let tilted: Vec<f32> = (0..w * h).map(|i| 0.5 + 0.05 * (i % w) as f32).collect();
-        assert!(occluding_zone(w, h, &tilted, 0.1, 10)
-            .iter()
-            .all(|&v| v == 0.0));
+        assert!(occluding_zone(w, h, &tilted, 0.1, 10).iter().all(|&v| !v));
     }
 
     #[test]
@@ -313,7 +308,7 @@ mod tests {
             let fast = occluding_zone_spans(w, h, &d, 0.1, reach, &ZONE_SPANS, true);
             let slow = occluding_zone_spans(w, h, &d, 0.1, reach, &ZONE_SPANS, false);
             assert_eq!(fast, slow, "reach {reach}");
-            assert!(fast.contains(&1.0) && fast.contains(&0.0));
+            assert!(fast.contains(&true) && fast.contains(&false));
         }
     }
 }

@@ -10,15 +10,18 @@
 //!    by the fill radius `R_k = r_k + max_{j nearer} r_j` (`r` a kernel radius in pixels): a
 //!    nearer layer's blurred edge is transparent up to `r_j` inside it, and this layer's own
 //!    blur reaches `r_k` further, so that much of the hidden part can show.
-//! 2. Hidden pixels (a nearer surface in front) within `R_k` of visible ones are given opacity
-//!    1 and colours from pull-push of the visible ones (the `fill` module): behind a near object
-//!    the far layer continues, so its blur pulls in plausible colour, not black.
+//! 2. Hidden pixels (a nearer surface in front) within `R_k` of visible ones, in the occluding
+//!    zone (the `occlusion` module), are given opacity 1 and colours from pull-push of the
+//!    visible ones (the `fill` module): behind a near object the far layer continues, so its
+//!    blur pulls in plausible colour, not black. Outside the zone (a continuous surface) they
+//!    stay empty.
 //! 3. Colour (premultiplied) and opacity are convolved over that region grown by `r_k`, the
 //!    share `1 - t` of each pixel with this plane's kernel and the share `t` with the next
 //!    plane's (the `layers` module), and added; the scene is extended beyond the frame by edge
 //!    replication (so the frame does not darken at its edges). Hidden pixels take `t` from
 //!    their own depth, within one plane of the nearest visible pixel's.
-//! 4. The result is put "over" the layers behind it; at the end colour is divided by coverage.
+//! 4. The result is put "over" the layers behind it in the occluding zone and added to them
+//!    elsewhere; at the end colour is divided by coverage.
 //!
 //! Reduced resolution: when a render has more than one plane and a kernel is wide and smooth,
 //! the layer is box-averaged by an integer factor `f`, convolved with the kernel resampled to
@@ -188,8 +191,9 @@ struct Context<'a> {
     depth: &'a [f32],
     /// The split pixels of occluding edges.
     edges: EdgeSplit,
-    /// How much each pixel hides of what is behind it (full frame; `None`: all of it).
-    occludes: Option<Vec<f32>>,
+    /// Whether each pixel's layers hide what is behind them (full frame, the occluding zone;
+    /// `None`: everywhere).
+    occludes: Option<Vec<bool>>,
 }
 
 /// Renders `image` as seen by an eye whose depth PSFs are `planes` (sorted far to near, i.e.

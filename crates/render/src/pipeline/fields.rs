@@ -107,12 +107,13 @@ impl Context<'_> {
                 }
             }
         }
-        // A hidden pixel is filled only as far as the occluding zone lets it show (its
-        // opacity below); where the zone is 0 at every hidden pixel (a band of a continuous
-        // surface) the fill would have no opacity, so it is skipped.
-        let at = |j: usize| (region.y0 + j / rw) * w + region.x0 + j % rw;
-        let occluded =
-            |j: usize| hidden[j] && self.occludes.as_ref().is_none_or(|o| o[at(j)] > 0.0);
+        // A hidden pixel is filled only in the occluding zone; where no hidden pixel is in it
+        // (a band of a continuous surface) the fill would have no opacity, so it is skipped.
+        let in_zone = |j: usize| {
+            let at = (region.y0 + j / rw) * w + region.x0 + j % rw;
+            self.occludes.as_ref().is_none_or(|o| o[at])
+        };
+        let occluded = |j: usize| hidden[j] && in_zone(j);
         if fr > 0 && (0..rw * rh).any(occluded) {
             // The hidden part continues the visible one in colour (pull-push) and in its share
             // of the next plane's PSF (the nearest visible pixel's), so that the blur does not
@@ -139,10 +140,10 @@ impl Context<'_> {
             }
             let near = dilate(rw, rh, &visible, fr);
             for j in 0..rw * rh {
-                if hidden[j] && near[j] {
+                if hidden[j] && near[j] && in_zone(j) {
                     // Opaque behind an occluder; nothing under a continuous surface's nearer
                     // layers, whose light adds to this one's.
-                    alpha[j] = self.occludes.as_ref().map_or(1.0, |o| o[at(j)]);
+                    alpha[j] = 1.0;
                 }
             }
         }
