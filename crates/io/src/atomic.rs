@@ -61,11 +61,16 @@ fn registry() -> std::sync::MutexGuard<'static, Registry> {
 /// The temporary sibling of `path` that [`write_atomic`] writes first. It lives in the same
 /// directory so that the final rename stays on one file system.
 fn temp_path(path: &Path) -> PathBuf {
+    temp_sibling(path, "")
+}
+
+/// `.NAME{tag}.PID.tmp` beside `path`: the PID last, where [`temp_owner`] reads it.
+fn temp_sibling(path: &Path, tag: &str) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    path.with_file_name(format!(".{name}{tag}.{}.tmp", std::process::id()))
 }
 
 /// Whether [`write_atomic`] could write `path`: a temporary file beside it is created and
@@ -79,11 +84,7 @@ fn temp_path(path: &Path) -> PathBuf {
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     static PROBES: AtomicU64 = AtomicU64::new(0);
     let n = PROBES.fetch_add(1, Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    let probe = path.with_file_name(format!(".{name}-probe{n}.{}.tmp", std::process::id()));
+    let probe = temp_sibling(path, &format!("-probe{n}"));
     File::options().write(true).create_new(true).open(&probe)?;
     fs::remove_file(&probe)
 }
