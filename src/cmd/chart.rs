@@ -82,19 +82,11 @@ pub fn spec(args: &ChartArgs) -> Result<ChartSpec> {
         .width
         .map(|w| super::count("--width", w, chart::layout::MAX_SIDE_PX))
         .transpose()?;
-    let angular = if let Some(a) = args.arcmin_per_px {
-        AngularSize::ArcminPerPx(a)
-    } else if let Some(fov) = args.fov_deg {
+    let angular = given_angular(args);
+    if matches!(angular, Some(AngularSize::FovDeg(_))) {
         width.get_or_insert(DEFAULT_FOV_WIDTH_PX);
-        AngularSize::FovDeg(fov)
-    } else if let (Some(ppi), Some(v)) = (args.display_ppi, args.viewing_distance_m) {
-        AngularSize::Display {
-            ppi,
-            viewing_distance_m: v,
-        }
-    } else {
-        AngularSize::ArcminPerPx(DEFAULT_ARCMIN_PER_PX)
-    };
+    }
+    let angular = angular.unwrap_or(AngularSize::ArcminPerPx(DEFAULT_ARCMIN_PER_PX));
     // Only a field of view depends on the width (the height is not used).
     let a = angular
         .arcmin_per_px(width.unwrap_or(1), 1)
@@ -142,19 +134,29 @@ pub fn chart_image(chart: &chart::Chart) -> Result<(render::LinearImage, render:
     Ok((image, depth))
 }
 
+/// The angular size the flags give (`None`: the default), the first of `--arcmin-per-px`,
+/// `--fov-deg` and `--display-ppi` with `--viewing-distance-m`.
+fn given_angular(args: &ChartArgs) -> Option<AngularSize> {
+    if let Some(a) = args.arcmin_per_px {
+        Some(AngularSize::ArcminPerPx(a))
+    } else if let Some(fov) = args.fov_deg {
+        Some(AngularSize::FovDeg(fov))
+    } else if let (Some(ppi), Some(v)) = (args.display_ppi, args.viewing_distance_m) {
+        Some(AngularSize::Display {
+            ppi,
+            viewing_distance_m: v,
+        })
+    } else {
+        None
+    }
+}
+
 /// The flags that set the chart's sampling, as typed, for errors.
 fn angular_flags(args: &ChartArgs) -> String {
-    match (
-        args.arcmin_per_px,
-        args.fov_deg,
-        args.display_ppi,
-        args.viewing_distance_m,
-    ) {
-        (Some(a), ..) => format!("--arcmin-per-px {a}"),
-        (_, Some(f), ..) => format!("--fov-deg {f}"),
-        (_, _, Some(p), Some(v)) => format!("--display-ppi {p} with --viewing-distance-m {v}"),
-        _ => format!("the default {DEFAULT_ARCMIN_PER_PX} arcmin per pixel"),
-    }
+    given_angular(args).map_or_else(
+        || format!("the default {DEFAULT_ARCMIN_PER_PX} arcmin per pixel"),
+        |a| super::view::flag_words(&a),
+    )
 }
 
 /// Runs `vsi chart`.

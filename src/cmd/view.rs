@@ -94,7 +94,7 @@ impl AngularArgs {
 }
 
 /// An angular size as the flags that give it spell it, for errors.
-fn flag_words(a: &AngularSize) -> String {
+pub(super) fn flag_words(a: &AngularSize) -> String {
     match *a {
         AngularSize::ArcminPerPx(v) => format!("--arcmin-per-px {v}"),
         AngularSize::FovDeg(v) => format!("--fov-deg {v}"),
